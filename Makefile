@@ -1,0 +1,47 @@
+# spharm-mech: one-command set-up, demo, tests and benchmarks.
+# `make install` is idempotent: it creates .venv, installs the package and the
+# Debian library open3d needs (libusb-1.0), and records what it did in a stamp.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: install demo test test-all bench lint format clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@bash .ci/system-deps.sh
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@$(BIN)/python -m pip install --quiet --upgrade pip
+	@$(BIN)/python -m pip install --quiet -e '.[dev]'
+	@$(BIN)/python -c "import open3d, nlopt, snakemake" \
+	  || { echo "install: a dependency does not import (see above)"; exit 1; }
+	@touch $(STAMP)
+	@echo "install: ready ($(VENV))"
+
+demo: install
+	@$(BIN)/snakemake --snakefile Snakefile --cores 2 --configfile config/config.yaml
+	@echo "demo: results are in $(CURDIR)/results/"
+
+# The suite CI runs: everything but tests marked slow.
+test: install
+	@$(BIN)/python -m pytest -q -m "not slow" tests; rc=$$?; \
+	  if [ $$rc -eq 5 ]; then echo "test: no tests collected"; exit 0; fi; exit $$rc
+
+test-all: install
+	@$(BIN)/python -m pytest -q tests
+
+bench: install
+	@$(BIN)/spharm-mech bench
+
+lint: install
+	@$(BIN)/ruff check spharm_mech tests workflow
+	@$(BIN)/snakefmt --check Snakefile workflow/rules
+
+format: install
+	@$(BIN)/ruff format spharm_mech tests workflow
+	@$(BIN)/snakefmt Snakefile workflow/rules
+
+clean:
+	rm -rf results .snakemake
