@@ -1,0 +1,359 @@
+"""Fast separable SH transforms on a Gauss–Legendre × uniform-φ grid.
+
+Synthesis is a batched Legendre matrix product per order K followed by a real
+FFT over φ; analysis (quadrature projection) is the reverse. Both cost
+``O(nθ·Lmax² + nθ·nφ·log nφ)`` per field instead of the dense
+``O(nθ·nφ·Lmax²)`` of a (points × coefficients) matrix product.
+
+Coefficients are flat arrays ``(ncoef, ...)`` in the index order ``L² + L + K``
+(:mod:`spharm_mech.conventions`); trailing axes are independent fields
+(e.g. x, y, z), transformed together.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spharm_mech.conventions import n_coefficients
+from spharm_mech.sh.basis import degree_order, legendre
+
+#: Derivative names accepted by :meth:`SHGrid.synthesize`: (θ order, φ order).
+DERIVATIVES: dict[str, tuple[int, int]] = {
+    "value": (0, 0),
+    "theta": (1, 0),
+    "phi": (0, 1),
+    "theta2": (2, 0),
+    "thetaphi": (1, 1),
+    "phi2": (0, 2),
+}
+
+#: Default oversampling of the quadrature grid relative to Lmax + 1: the
+#: nonlinear integrands (areas, curvatures, energies) need well over the
+#: L + 1 nodes that suffice for exact projection of band-limited functions.
+DEFAULT_OVERSAMPLING = 3.0
+#: Floor on the number of θ nodes so low-Lmax shapes still integrate to ~1e-12.
+MIN_THETA_NODES = 48
+
+
+def grid_size(lmax: int, oversampling: float = DEFAULT_OVERSAMPLING) -> tuple[int, int]:
+    """Number of θ and φ nodes for a series of degree ``lmax``.
+
+    ``nθ = max(ceil(oversampling·(Lmax+1)), MIN_THETA_NODES)`` Gauss–Legendre
+    nodes in cos θ and ``nφ = 2·nθ`` uniform nodes in φ, which keeps the
+    projection exact (``nθ ≥ Lmax+1``, ``nφ ≥ 2·Lmax+2``) for any oversampling ≥ 1.
+    """
+    if oversampling < 1.0:
+        raise ValueError(f"oversampling must be >= 1, got {oversampling}")
+    n_theta = max(math.ceil(oversampling * (lmax + 1)), MIN_THETA_NODES)
+    return n_theta, 2 * n_theta
+
+
+@dataclass(frozen=True)
+class SHGrid:
+    """Quadrature grid and fast transforms for series up to degree ``lmax``.
+
+    Parameters
+    ----------
+    lmax : int
+        Largest SH degree transformed on this grid.
+    n_theta, n_phi : int, optional
+        Grid size; default from :func:`grid_size`.
+
+    Attributes
+    ----------
+    theta : (nθ,) float
+        Polar angles of the Gauss–Legendre nodes (radians, increasing).
+    phi : (nφ,) float
+        Uniform azimuths ``2πk/nφ``.
+    weights : (nθ,) float
+        Gauss–Legendre weights in cos θ; ``∮ f dΩ ≈ Σ_jk weights_j Δφ f_jk``.
+    """
+
+    lmax: int
+    n_theta: int = 0
+    n_phi: int = 0
+    oversampling: float = DEFAULT_OVERSAMPLING
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        n_theta, n_phi = grid_size(self.lmax, self.oversampling)
+        if self.n_theta == 0:
+            object.__setattr__(self, "n_theta", n_theta)
+        if self.n_phi == 0:
+            object.__setattr__(self, "n_phi", max(n_phi, 2 * self.lmax + 2))
+        if self.n_theta < self.lmax + 1 or self.n_phi < 2 * self.lmax + 2:
+            raise ValueError(
+                f"grid {self.n_theta}x{self.n_phi} too small for Lmax={self.lmax}: "
+                f"need n_theta >= {self.lmax + 1} and n_phi >= {2 * self.lmax + 2}"
+            )
+
+    # -- grid ----------------------------------------------------------------
+    @cached_property
+    def _nodes(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        x, w = np.polynomial.legendre.leggauss(self.n_theta)
+        order = np.argsort(-x)  # θ increasing ⇔ cos θ decreasing
+        return x[order], w[order]
+
+    @property
+    def cos_theta(self) -> NDArray[np.float64]:
+        """(nθ,) float: cos θ at the nodes."""
+        return self._nodes[0]
+
+    @property
+    def weights(self) -> NDArray[np.float64]:
+        """(nθ,) float: Gauss–Legendre weights in cos θ."""
+        return self._nodes[1]
+
+    @cached_property
+    def theta(self) -> NDArray[np.float64]:
+        """(nθ,) float: polar angles (radians)."""
+        return np.arccos(self.cos_theta)
+
+    @cached_property
+    def sin_theta(self) -> NDArray[np.float64]:
+        """(nθ,) float: sin θ at the nodes (never zero on a Gauss grid)."""
+        return np.sqrt(1.0 - self.cos_theta**2)
+
+    @cached_property
+    def phi(self) -> NDArray[np.float64]:
+        """(nφ,) float: azimuths (radians)."""
+        return 2.0 * np.pi * np.arange(self.n_phi) / self.n_phi
+
+    @property
+    def dphi(self) -> float:
+        """Azimuthal step (radians)."""
+        return 2.0 * np.pi / self.n_phi
+
+    @cached_property
+    def solid_angle_weights(self) -> NDArray[np.float64]:
+        """(nθ, nφ) float: quadrature weights of ``dΩ = sinθ dθ dφ`` (sum 4π)."""
+        return np.broadcast_to((self.weights * self.dphi)[:, None], (self.n_theta, self.n_phi))
+
+    @cached_property
+    def parameter_weights(self) -> NDArray[np.float64]:
+        """(nθ, nφ) float: quadrature weights of ``dθ dφ`` (for ∫ f |S_θ × S_φ| dθ dφ)."""
+        return self.solid_angle_weights / self.sin_theta[:, None]
+
+    def mesh(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(nθ, nφ) arrays of θ and φ at every grid point."""
+        return np.meshgrid(self.theta, self.phi, indexing="ij")
+
+    def integrate(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``∮ f dΩ`` of grid values ``(nθ, nφ, ...)`` → ``(...)``."""
+        return np.tensordot(self.solid_angle_weights, values, axes=([0, 1], [0, 1]))
+
+    # -- basis tables ----------------------------------------------------------
+    def _legendre_table(self, derivative: int) -> NDArray[np.float64]:
+        """(Lmax+1 orders K, nθ, Lmax+1 degrees L) table of θ-derivative ``derivative``."""
+        key = ("legendre", derivative)
+        if key not in self._cache:
+            tables = legendre(self.lmax, self.cos_theta, derivatives=max(derivative, 0))
+            for d, table in enumerate(tables):
+                # [K, j, L] layout: one contiguous (nθ × L) matrix per order K for batched matmul
+                self._cache[("legendre", d)] = np.ascontiguousarray(table.transpose(2, 0, 1))
+        return self._cache[key]
+
+    @cached_property
+    def _index(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        degree, order = degree_order(self.lmax)
+        return degree, np.abs(order), order >= 0
+
+    # -- coefficient layout ----------------------------------------------------
+    def _split(self, coeffs: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+        """Flat ``(ncoef, F)`` → cos and sin parts ``(K, L, F)`` (zeros where undefined)."""
+        degree, absk, is_cos = self._index
+        n_l = self.lmax + 1
+        cos_part = np.zeros((n_l, n_l, coeffs.shape[1]))
+        sin_part = np.zeros_like(cos_part)
+        cos_part[absk[is_cos], degree[is_cos]] = coeffs[is_cos]
+        sin_part[absk[~is_cos], degree[~is_cos]] = coeffs[~is_cos]
+        return cos_part, sin_part
+
+    def _merge(self, cos_part: NDArray, sin_part: NDArray) -> NDArray[np.float64]:
+        """Inverse of :meth:`_split`."""
+        degree, absk, is_cos = self._index
+        out = np.empty((degree.size, cos_part.shape[2]))
+        out[is_cos] = cos_part[absk[is_cos], degree[is_cos]]
+        out[~is_cos] = sin_part[absk[~is_cos], degree[~is_cos]]
+        return out
+
+    def _as_2d(self, coeffs: NDArray[np.float64]) -> tuple[NDArray[np.float64], tuple[int, ...]]:
+        coeffs = np.asarray(coeffs, dtype=float)
+        ncoef = coeffs.shape[0]
+        expected = n_coefficients(self.lmax)
+        if ncoef > expected:
+            raise ValueError(f"{ncoef} coefficients exceed Lmax={self.lmax} ({expected})")
+        if ncoef < expected:  # a lower-degree series: pad with zeros
+            pad = np.zeros((expected - ncoef, *coeffs.shape[1:]))
+            coeffs = np.concatenate([coeffs, pad], axis=0)
+        trailing = coeffs.shape[1:]
+        return coeffs.reshape(expected, -1), trailing
+
+    # -- transforms --------------------------------------------------------------
+    def synthesize(self, coeffs: NDArray[np.float64], derivative: str = "value") -> NDArray:
+        """Grid values of an SH series or one of its partial derivatives.
+
+        Parameters
+        ----------
+        coeffs : (ncoef, ...) float
+            Flat coefficients (``ncoef ≤ (Lmax+1)²``; missing degrees are zero).
+        derivative : str
+            One of :data:`DERIVATIVES` (``"value"``, ``"theta"``, ``"phi"``,
+            ``"theta2"``, ``"thetaphi"``, ``"phi2"``).
+
+        Returns
+        -------
+        (nθ, nφ, ...) float
+        """
+        flat, trailing = self._as_2d(coeffs)
+        out = self._synthesize_flat(flat, derivative)
+        return out.reshape(self.n_theta, self.n_phi, *trailing)
+
+    def synthesize_many(
+        self, coeffs: NDArray[np.float64], derivatives: tuple[str, ...]
+    ) -> dict[str, NDArray[np.float64]]:
+        """Several derivatives of the same series, sharing the coefficient split."""
+        flat, trailing = self._as_2d(coeffs)
+        cos_part, sin_part = self._split(flat)
+        return {
+            d: self._synthesize_split(cos_part, sin_part, d).reshape(
+                self.n_theta, self.n_phi, *trailing
+            )
+            for d in derivatives
+        }
+
+    def _synthesize_flat(self, flat: NDArray, derivative: str) -> NDArray:
+        cos_part, sin_part = self._split(flat)
+        return self._synthesize_split(cos_part, sin_part, derivative)
+
+    def _synthesize_split(self, cos_part: NDArray, sin_part: NDArray, derivative: str) -> NDArray:
+        n_theta_d, n_phi_d = DERIVATIVES[derivative]
+        table = self._legendre_table(n_theta_d)  # (K, j, L)
+        a = table @ cos_part  # (K, j, F): Σ_L P̄_LK(θ_j) C_LK
+        b = table @ sin_part
+        a, b = _phi_derivative(a, b, n_phi_d)
+        # f(θ_j, φ) = Σ_K a_K cos Kφ + b_K sin Kφ  =  irfft of X_K = n/2 (a_K − i b_K)
+        n = self.n_phi
+        spectrum = np.zeros((n // 2 + 1, self.n_theta, a.shape[2]), dtype=complex)
+        spectrum[: self.lmax + 1] = (0.5 * n) * (a - 1j * b)
+        spectrum[0] = n * a[0]
+        values = np.fft.irfft(spectrum, n=n, axis=0)  # (nφ, nθ, F)
+        return values.transpose(1, 0, 2)
+
+    def analyze(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Quadrature projection of grid values onto the basis.
+
+        Exact for band-limited functions of degree ≤ Lmax (Gauss–Legendre
+        nodes ≥ Lmax+1, φ nodes ≥ 2·Lmax+2); for others it is the
+        L2-orthogonal projection up to aliasing of degrees beyond the grid.
+
+        Parameters
+        ----------
+        values : (nθ, nφ, ...) float
+
+        Returns
+        -------
+        (ncoef, ...) float
+        """
+        values = np.asarray(values, dtype=float)
+        trailing = values.shape[2:]
+        flat = values.reshape(self.n_theta, self.n_phi, -1)
+        # ∮ f y_LK dΩ / 4π with ∫ f cos Kφ dφ ≈ Δφ Re X_K and ∫ f sin Kφ dφ ≈ −Δφ Im X_K
+        spectrum = np.fft.rfft(flat, axis=1)[:, : self.lmax + 1]  # (j, K, F)
+        weighted = spectrum * (self.weights * self.dphi / (4.0 * np.pi))[:, None, None]
+        weighted = weighted.transpose(1, 0, 2)  # (K, j, F)
+        table = self._legendre_table(0).transpose(0, 2, 1)  # (K, L, j)
+        cos_part = table @ weighted.real
+        sin_part = -(table @ weighted.imag)
+        return self._merge(cos_part, sin_part).reshape(-1, *trailing)
+
+    def synthesize_adjoint(self, grid_values: NDArray[np.float64], derivative: str = "value"):
+        """Transpose of :meth:`synthesize`: ``∂/∂c Σ_jk g_jk (D f)_jk`` for ``f = Σ c y``.
+
+        Used to turn a gradient with respect to grid values into one with
+        respect to coefficients (energies are sums over grid points).
+
+        Parameters
+        ----------
+        grid_values : (nθ, nφ, ...) float
+        derivative : str
+            As in :meth:`synthesize`.
+
+        Returns
+        -------
+        ((Lmax+1)², ...) float
+        """
+        grid_values = np.asarray(grid_values, dtype=float)
+        trailing = grid_values.shape[2:]
+        flat = grid_values.reshape(self.n_theta, self.n_phi, -1)
+        spectrum = np.fft.rfft(flat, axis=1)[:, : self.lmax + 1].transpose(1, 0, 2)
+        # Σ_k g_k cos Kφ_k = Re X_K, Σ_k g_k sin Kφ_k = −Im X_K
+        ga, gb = spectrum.real, -spectrum.imag
+        ga, gb = _phi_derivative_adjoint(ga, gb, DERIVATIVES[derivative][1])
+        table = self._legendre_table(DERIVATIVES[derivative][0]).transpose(0, 2, 1)
+        return self._merge(table @ ga, table @ gb).reshape(-1, *trailing)
+
+
+def _orders(n_orders: int) -> NDArray[np.float64]:
+    return np.arange(n_orders, dtype=float)[:, None, None]
+
+
+def _phi_derivative(a: NDArray, b: NDArray, order: int) -> tuple[NDArray, NDArray]:
+    """φ-derivative of ``a_K cos Kφ + b_K sin Kφ`` in terms of new (a, b)."""
+    k = _orders(a.shape[0])
+    for _ in range(order):
+        a, b = k * b, -k * a
+    return a, b
+
+
+def _phi_derivative_adjoint(a: NDArray, b: NDArray, order: int) -> tuple[NDArray, NDArray]:
+    """Transpose of :func:`_phi_derivative`."""
+    k = _orders(a.shape[0])
+    for _ in range(order):
+        a, b = -k * b, k * a
+    return a, b
+
+
+def evaluate(
+    coeffs: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    phi: NDArray[np.float64],
+    *,
+    chunk: int = 4096,
+) -> NDArray[np.float64]:
+    """Values of an SH series at arbitrary (θ, φ), in chunks to bound memory.
+
+    Parameters
+    ----------
+    coeffs : (ncoef, ...) float
+    theta, phi : (N,) float
+        Points on the parameter sphere (radians).
+    chunk : int
+        Points per chunk (memory ~ chunk·(Lmax+1)²·8 bytes).
+
+    Returns
+    -------
+    (N, ...) float
+    """
+    from spharm_mech.conventions import lmax_from_count
+
+    coeffs = np.asarray(coeffs, dtype=float)
+    lmax = lmax_from_count(coeffs.shape[0])
+    flat = coeffs.reshape(coeffs.shape[0], -1)
+    theta = np.ravel(theta)
+    phi = np.ravel(phi)
+    degree, order = degree_order(lmax)
+    absk = np.abs(order)
+    out = np.empty((theta.size, flat.shape[1]))
+    for start in range(0, theta.size, chunk):
+        sl = slice(start, start + chunk)
+        (p,) = legendre(lmax, np.cos(theta[sl]))
+        mphi = phi[sl, None] * absk[None, :]
+        basis = p[:, degree, absk] * np.where(order >= 0, np.cos(mphi), np.sin(mphi))
+        out[sl] = basis @ flat
+    return out.reshape(theta.size, *coeffs.shape[1:])
