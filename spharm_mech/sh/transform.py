@@ -166,13 +166,7 @@ class SHGrid:
     # -- coefficient layout ----------------------------------------------------
     def _split(self, coeffs: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
         """Flat ``(ncoef, F)`` → cos and sin parts ``(K, L, F)`` (zeros where undefined)."""
-        degree, absk, is_cos = self._index
-        n_l = self.lmax + 1
-        cos_part = np.zeros((n_l, n_l, coeffs.shape[1]))
-        sin_part = np.zeros_like(cos_part)
-        cos_part[absk[is_cos], degree[is_cos]] = coeffs[is_cos]
-        sin_part[absk[~is_cos], degree[~is_cos]] = coeffs[~is_cos]
-        return cos_part, sin_part
+        return split_cos_sin(coeffs, self.lmax)
 
     def _merge(self, cos_part: NDArray, sin_part: NDArray) -> NDArray[np.float64]:
         """Inverse of :meth:`_split`."""
@@ -319,14 +313,28 @@ def _phi_derivative_adjoint(a: NDArray, b: NDArray, order: int) -> tuple[NDArray
     return a, b
 
 
+def split_cos_sin(flat: NDArray[np.float64], lmax: int) -> tuple[NDArray, NDArray]:
+    """Flat ``(ncoef, F)`` coefficients → cos and sin parts ``(K, L, F)`` (zero where K > L)."""
+    degree, order = degree_order(lmax)
+    absk, is_cos = np.abs(order), order >= 0
+    cos_part = np.zeros((lmax + 1, lmax + 1, flat.shape[1]))
+    sin_part = np.zeros_like(cos_part)
+    cos_part[absk[is_cos], degree[is_cos]] = flat[is_cos]
+    sin_part[absk[~is_cos], degree[~is_cos]] = flat[~is_cos]
+    return cos_part, sin_part
+
+
 def evaluate(
     coeffs: NDArray[np.float64],
     theta: NDArray[np.float64],
     phi: NDArray[np.float64],
     *,
-    chunk: int = 4096,
+    chunk: int = 2048,
 ) -> NDArray[np.float64]:
     """Values of an SH series at arbitrary (θ, φ), in chunks to bound memory.
+
+    Separable like the grid synthesis: a Legendre sum per order K, then
+    ``Σ_K a_K cos Kφ + b_K sin Kφ``; cost ``O(N·Lmax²·F)``.
 
     Parameters
     ----------
@@ -345,15 +353,17 @@ def evaluate(
     coeffs = np.asarray(coeffs, dtype=float)
     lmax = lmax_from_count(coeffs.shape[0])
     flat = coeffs.reshape(coeffs.shape[0], -1)
+    cos_part, sin_part = split_cos_sin(flat, lmax)
     theta = np.ravel(theta)
     phi = np.ravel(phi)
-    degree, order = degree_order(lmax)
-    absk = np.abs(order)
+    orders = np.arange(lmax + 1)
     out = np.empty((theta.size, flat.shape[1]))
     for start in range(0, theta.size, chunk):
         sl = slice(start, start + chunk)
         (p,) = legendre(lmax, np.cos(theta[sl]))
-        mphi = phi[sl, None] * absk[None, :]
-        basis = p[:, degree, absk] * np.where(order >= 0, np.cos(mphi), np.sin(mphi))
-        out[sl] = basis @ flat
+        table = p.transpose(2, 0, 1)  # (K, n, L)
+        a = table @ cos_part  # (K, n, F)
+        b = table @ sin_part
+        mphi = (orders[:, None] * phi[sl][None, :])[..., None]
+        out[sl] = (a * np.cos(mphi) + b * np.sin(mphi)).sum(axis=0)
     return out.reshape(theta.size, *coeffs.shape[1:])

@@ -109,6 +109,54 @@ def _dot(a: NDArray, b: NDArray) -> NDArray:
     return np.einsum("...k,...k->...", a, b)
 
 
+def local_geometry(
+    s_theta: NDArray, s_phi: NDArray, s_tt: NDArray, s_tp: NDArray, s_pp: NDArray, orientation: int
+) -> dict[str, NDArray[np.float64]]:
+    """Normals, fundamental forms and curvatures from partial derivatives.
+
+    Parameters
+    ----------
+    s_theta, s_phi, s_tt, s_tp, s_pp : (..., 3) float
+        First and second partial derivatives of S at any set of points.
+    orientation : {+1, −1}
+        +1 if ``S_θ × S_φ`` points outward.
+
+    Returns
+    -------
+    dict of (...) or (..., 3) float
+        ``normal`` (outward unit), ``area_element``, ``E, F, G, L, M, N``,
+        ``mean_curvature`` (+1/R on a sphere), ``gaussian_curvature``.
+    """
+    cross = np.cross(s_theta, s_phi)
+    area_element = np.linalg.norm(cross, axis=-1)
+    normal = orientation * cross / area_element[..., None]
+    E, F, G = _dot(s_theta, s_theta), _dot(s_theta, s_phi), _dot(s_phi, s_phi)
+    L, M, N = _dot(s_tt, normal), _dot(s_tp, normal), _dot(s_pp, normal)
+    det_first = E * G - F * F
+    # with an outward normal the textbook (EN + GL − 2FM)/2(EG−F²) is −1/R on a sphere;
+    # the project's sign makes it +1/R (conventions)
+    return {
+        "normal": normal,
+        "area_element": area_element,
+        "E": E,
+        "F": F,
+        "G": G,
+        "L": L,
+        "M": M,
+        "N": N,
+        "mean_curvature": -(E * N + G * L - 2.0 * F * M) / (2.0 * det_first),
+        "gaussian_curvature": (L * N - M * M) / det_first,
+    }
+
+
+def parameterisation_orientation(
+    position: NDArray, s_theta: NDArray, s_phi: NDArray, grid: SHGrid
+) -> int:
+    """+1 if ``S_θ × S_φ`` points outward (positive signed volume), else −1."""
+    signed_volume = np.sum(_dot(position, np.cross(s_theta, s_phi)) * grid.parameter_weights)
+    return 1 if signed_volume >= 0 else -1
+
+
 def surface_geometry(coeffs: NDArray[np.float64], grid: SHGrid) -> SurfaceGeometry:
     """Evaluate the geometry of the surface with coordinate coefficients ``coeffs``.
 
@@ -124,38 +172,17 @@ def surface_geometry(coeffs: NDArray[np.float64], grid: SHGrid) -> SurfaceGeomet
     SurfaceGeometry
     """
     d = grid.synthesize_many(coeffs, ("value", "theta", "phi", "theta2", "thetaphi", "phi2"))
-    s, st, sp = d["value"], d["theta"], d["phi"]
-    cross = np.cross(st, sp)
-    area_element = np.linalg.norm(cross, axis=-1)
-    # handedness: the sign of the enclosed volume computed with S_θ × S_φ
-    signed_volume = np.sum(_dot(s, cross) * grid.parameter_weights)
-    orientation = 1 if signed_volume >= 0 else -1
-    normal = orientation * cross / area_element[..., None]
-    E, F, G = _dot(st, st), _dot(st, sp), _dot(sp, sp)
-    L, M, N = _dot(d["theta2"], normal), _dot(d["thetaphi"], normal), _dot(d["phi2"], normal)
-    det_first = E * G - F * F
-    # with an outward normal the textbook (EN + GL − 2FM)/2(EG−F²) is −1/R on a sphere;
-    # the project's sign makes it +1/R (conventions)
-    mean_curvature = -(E * N + G * L - 2.0 * F * M) / (2.0 * det_first)
-    gaussian_curvature = (L * N - M * M) / det_first
+    orientation = parameterisation_orientation(d["value"], d["theta"], d["phi"], grid)
+    local = local_geometry(d["theta"], d["phi"], d["theta2"], d["thetaphi"], d["phi2"], orientation)
     return SurfaceGeometry(
         grid=grid,
-        position=s,
-        s_theta=st,
-        s_phi=sp,
+        position=d["value"],
+        s_theta=d["theta"],
+        s_phi=d["phi"],
         s_tt=d["theta2"],
         s_tp=d["thetaphi"],
         s_pp=d["phi2"],
-        normal=normal,
         orientation=orientation,
-        area_element=area_element,
-        E=E,
-        F=F,
-        G=G,
-        L=L,
-        M=M,
-        N=N,
-        mean_curvature=mean_curvature,
-        gaussian_curvature=gaussian_curvature,
-        area_weights=area_element * grid.parameter_weights,
+        area_weights=local["area_element"] * grid.parameter_weights,
+        **local,
     )
