@@ -108,8 +108,8 @@ def reconstruct_surface(
     spacing: float | None = None,
     target_triangles: int | None = 20000,
     normals: np.ndarray | None = None,
-    taubin_iterations: int = 10,
-    relax_iterations: int = 5,
+    taubin_iterations: int = 20,
+    relax_iterations: int = 10,
     patch_size: int = 150,
     overlap: float = 2.0,
     smoothing: float = 0.0,
@@ -204,8 +204,15 @@ def reconstruct_surface(
         "relax_iterations": relax_iterations,
     }
     if method == "rbf":
-        params.update(patch_size=patch_size, overlap=overlap, smoothing=smoothing,
-                      offset=float(grid.model.offset) if grid.model else offset)
+        params.update(
+            patch_size=patch_size,
+            overlap=overlap,
+            smoothing=smoothing,
+            offset=float(grid.model.offset) if grid.model else offset,
+            grid_shape=list(grid.values.shape),
+            n_evaluated=int(grid.band.sum()),
+            n_patches=len(grid.model.patches) if grid.model else 0,
+        )
     return SurfaceResult(verts=v, faces=f, checks=checks, timings=timings, params=params)
 
 
