@@ -35,7 +35,7 @@ def degree_order(lmax: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
 
 
 def legendre(
-    lmax: int, cos_theta: ArrayLike, *, derivatives: int = 0
+    lmax: int, cos_theta: ArrayLike, *, sin_theta: ArrayLike | None = None, derivatives: int = 0
 ) -> tuple[NDArray[np.float64], ...]:
     """4π-normalised associated Legendre functions and their θ-derivatives.
 
@@ -45,6 +45,9 @@ def legendre(
         Largest degree L.
     cos_theta : (N,) float
         ``cos θ`` at the evaluation points, in [−1, 1].
+    sin_theta : (N,) float, optional
+        ``sin θ`` (≥ 0). Pass it when θ is known: ``sqrt(1 − cos²θ)`` loses
+        digits near the poles (relative error ~1e-10 at θ = 1e-3).
     derivatives : {0, 1, 2}
         Highest θ-derivative to return.
 
@@ -56,7 +59,10 @@ def legendre(
     if derivatives not in (0, 1, 2):
         raise ValueError("derivatives must be 0, 1 or 2")
     x = np.atleast_1d(np.asarray(cos_theta, dtype=float))
-    u = np.sqrt(np.clip(1.0 - x * x, 0.0, None))  # sin θ ≥ 0 on [0, π]
+    if sin_theta is None:
+        u = np.sqrt(np.clip(1.0 - x * x, 0.0, None))  # sin θ ≥ 0 on [0, π]
+    else:
+        u = np.abs(np.atleast_1d(np.asarray(sin_theta, dtype=float)))
     n_l = lmax + 1
     p = np.zeros((x.size, n_l, n_l))
     p[:, 0, 0] = 1.0
@@ -144,7 +150,7 @@ def real_sh(
     """
     theta = np.atleast_1d(np.asarray(theta, dtype=float))
     phi = np.atleast_1d(np.asarray(phi, dtype=float))
-    legendre_out = legendre(lmax, np.cos(theta), derivatives=derivatives)
+    legendre_out = legendre(lmax, np.cos(theta), sin_theta=np.sin(theta), derivatives=derivatives)
     degree, order = degree_order(lmax)
     absk = np.abs(order)
     mphi = phi[:, None] * absk[None, :]

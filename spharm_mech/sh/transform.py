@@ -360,7 +360,7 @@ def evaluate(
     out = np.empty((theta.size, flat.shape[1]))
     for start in range(0, theta.size, chunk):
         sl = slice(start, start + chunk)
-        (p,) = legendre(lmax, np.cos(theta[sl]))
+        (p,) = legendre(lmax, np.cos(theta[sl]), sin_theta=np.sin(theta[sl]))
         table = p.transpose(2, 0, 1)  # (K, n, L)
         a = table @ cos_part  # (K, n, F)
         b = table @ sin_part
