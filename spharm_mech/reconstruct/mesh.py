@@ -283,7 +283,7 @@ def _relax_new_vertices(V: np.ndarray, F: np.ndarray, n_fixed: int, steps: int) 
     n = len(V)
     A = sparse.coo_matrix((np.ones(len(he)), (he[:, 0], he[:, 1])), shape=(n, n)).tocsr()
     A = ((A + A.T) > 0).astype(float)
-    deg = np.asarray(A.sum(axis=1)).ravel()
+    deg = np.maximum(np.asarray(A.sum(axis=1)).ravel(), 1.0)
     V = V.copy()
     for _ in range(steps):
         avg = (A @ V) / deg[:, None]
