@@ -218,9 +218,7 @@ def test_bent_capsule_non_star_shaped():
         on_arc = np.abs(ang) <= half
         d_arc = np.hypot(np.hypot(x, y) - arc_r, z)
         ends = [arc_r * np.array([np.cos(s * half), np.sin(s * half)]) for s in (-1, 1)]
-        d_end = np.minimum(
-            *[np.sqrt((x - e[0]) ** 2 + (y - e[1]) ** 2 + z**2) for e in ends]
-        )
+        d_end = np.minimum(*[np.sqrt((x - e[0]) ** 2 + (y - e[1]) ** 2 + z**2) for e in ends])
         return np.where(on_arc, d_arc, d_end) - tube_r
 
     v, f = marching_cubes_mesh(sdf, (-2.2, -2.2, -0.6), (2.2, 2.2, 0.6), h=0.07)
@@ -270,9 +268,15 @@ def test_lightsheet_mesh_hole_filled():
     assert_valid_map(res, v, f)
     q = res.quality
     assert q["area_log_ratio_abs_p95"] < 0.1
-    assert q["area_log_ratio_abs_p95"] == pytest.approx(area_log_ratio_p95(v, f, res.sphere_xyz),
-                                                        abs=0.01)
-    for key in ("area_ratio_median", "area_ratio_p05", "area_ratio_p95",
-                "area_log_ratio_abs_max", "angle_log_ratio_abs_mean",
-                "conformal_distortion_p95"):
+    assert q["area_log_ratio_abs_p95"] == pytest.approx(
+        area_log_ratio_p95(v, f, res.sphere_xyz), abs=0.01
+    )
+    for key in (
+        "area_ratio_median",
+        "area_ratio_p05",
+        "area_ratio_p95",
+        "area_log_ratio_abs_max",
+        "angle_log_ratio_abs_mean",
+        "conformal_distortion_p95",
+    ):
         assert isinstance(q[key], float) and np.isfinite(q[key])

@@ -11,9 +11,20 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.sparse import csgraph
+from scipy.sparse.csgraph import reverse_cuthill_mckee
+from scipy.sparse.linalg import splu
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise cross product of two (N, 3) arrays (faster than ``np.cross`` here)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
 
 
 def face_areas(verts: FloatArray, faces: IntArray) -> FloatArray:
@@ -32,7 +43,7 @@ def face_areas(verts: FloatArray, faces: IntArray) -> FloatArray:
         Triangle areas, in the square of the unit of ``verts``.
     """
     a, b, c = (verts[faces[:, k]] for k in range(3))
-    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    return 0.5 * np.linalg.norm(cross(b - a, c - a), axis=1)
 
 
 def vertex_areas(verts: FloatArray, faces: IntArray) -> FloatArray:
@@ -61,7 +72,7 @@ def corner_angles(verts: FloatArray, faces: IntArray) -> FloatArray:
         u = verts[faces[:, (k + 1) % 3]] - p
         v = verts[faces[:, (k + 2) % 3]] - p
         # atan2(|u×v|, u·v) is accurate for both tiny and near-π angles.
-        out[:, k] = np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.einsum("ij,ij->i", u, v))
+        out[:, k] = np.arctan2(np.linalg.norm(cross(u, v), axis=1), np.einsum("ij,ij->i", u, v))
     return out
 
 
@@ -84,8 +95,8 @@ def cotangent_weights(verts: FloatArray, faces: IntArray) -> sp.csr_matrix:
         i, j = faces[:, (k + 1) % 3], faces[:, (k + 2) % 3]
         p = verts[faces[:, k]]
         u, v = verts[i] - p, verts[j] - p
-        cross = np.linalg.norm(np.cross(u, v), axis=1)
-        cot = np.einsum("ij,ij->i", u, v) / np.maximum(cross, 1e-300)
+        cr = np.linalg.norm(cross(u, v), axis=1)
+        cot = np.einsum("ij,ij->i", u, v) / np.maximum(cr, 1e-300)
         rows += [i, j]
         cols += [j, i]
         vals += [0.5 * cot, 0.5 * cot]
@@ -114,6 +125,43 @@ def clamp_positive(weights: sp.csr_matrix, rel_floor: float = 1e-3) -> sp.csr_ma
     return w
 
 
+class SPDFactor:
+    """Sparse LU of a symmetric positive-definite matrix, ordered for SPD.
+
+    SuperLU with a symmetric minimum-degree ordering and no pivoting (safe
+    for SPD matrices) has about half the fill of the default column ordering
+    on mesh Laplacians. The matrix is first put in reverse Cuthill–McKee
+    order: on very regular meshes (subdivided icospheres) SuperLU's
+    minimum-degree ordering of the original numbering was 15× slower to
+    factor.
+
+    Parameters
+    ----------
+    matrix : (n, n) sparse SPD matrix
+    """
+
+    def __init__(self, matrix: sp.spmatrix) -> None:
+        a = sp.csr_matrix(matrix)
+        self.perm = reverse_cuthill_mckee(a, symmetric_mode=True)
+        self.inv = np.empty_like(self.perm)
+        self.inv[self.perm] = np.arange(len(self.perm))
+        self.lu = splu(
+            a[self.perm][:, self.perm].tocsc(),
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+
+    def solve(self, b: FloatArray) -> FloatArray:
+        """Solve ``A x = b`` for ``b`` of shape (n,) or (n, k)."""
+        return self.lu.solve(np.ascontiguousarray(b[self.perm]))[self.inv]
+
+
+def factor_spd(matrix: sp.spmatrix) -> SPDFactor:
+    """Factor a sparse SPD matrix once for repeated solves (see :class:`SPDFactor`)."""
+    return SPDFactor(matrix)
+
+
 def signed_volumes(points: FloatArray, faces: IntArray) -> FloatArray:
     """``det(a, b, c)`` per triangle: six times the signed volume of (0, a, b, c).
 
@@ -125,7 +173,7 @@ def signed_volumes(points: FloatArray, faces: IntArray) -> FloatArray:
     (F,) float
     """
     a, b, c = (points[faces[:, k]] for k in range(3))
-    return np.einsum("ij,ij->i", a, np.cross(b, c))
+    return np.einsum("ij,ij->i", a, cross(b, c))
 
 
 def solid_angles(points: FloatArray, faces: IntArray) -> FloatArray:
@@ -140,7 +188,7 @@ def solid_angles(points: FloatArray, faces: IntArray) -> FloatArray:
     (F,) float
     """
     a, b, c = (points[faces[:, k]] for k in range(3))
-    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    det = np.einsum("ij,ij->i", a, cross(b, c))
     den = (
         1.0
         + np.einsum("ij,ij->i", a, b)

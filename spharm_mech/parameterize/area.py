@@ -39,7 +39,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
 from ._geometry import (
     FloatArray,
@@ -47,7 +46,9 @@ from ._geometry import (
     clamp_positive,
     corner_incidence,
     cotangent_weights,
+    cross,
     face_areas,
+    factor_spd,
     laplacian,
     solid_angles,
     vertex_areas,
@@ -101,14 +102,15 @@ class _Energy:
         # Mass normalised to the unit sphere's 4π, times ½: below the first
         # nonzero Laplace eigenvalue (2), so smooth, global modes stay cheap.
         pre = laplacian(clamp_positive(w_cot)) + sp.diags(m / m.sum() * 2.0 * np.pi)
-        self.pre_lu = splu(pre.tocsc())
+        self.pre_lu = factor_spd(pre)
 
     def dets(self, x: FloatArray) -> FloatArray:
         f = self.faces
-        return np.einsum("ij,ij->i", x[f[:, 0]], np.cross(x[f[:, 1]], x[f[:, 2]]))
+        return np.einsum("ij,ij->i", x[f[:, 0]], cross(x[f[:, 1]], x[f[:, 2]]))
 
     def valid(self, x: FloatArray, d: FloatArray) -> bool:
-        if np.any(d <= 0):
+        """No flipped triangle and covering degree 1 (solid angles sum to 4π)."""
+        if d.min() <= 0:
             return False
         return abs(solid_angles(x, self.faces).sum() / (4 * np.pi) - 1.0) < 1e-3
 
@@ -130,16 +132,17 @@ class _Energy:
         xa, xb, xc = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
         s0, s1, s2 = self.scatter
         g = (
-            s0 @ (g_d[:, None] * np.cross(xb, xc))
-            + s1 @ (g_d[:, None] * np.cross(xc, xa))
-            + s2 @ (g_d[:, None] * np.cross(xa, xb))
+            s0 @ (g_d[:, None] * cross(xb, xc))
+            + s1 @ (g_d[:, None] * cross(xc, xa))
+            + s2 @ (g_d[:, None] * cross(xa, xb))
         )
         if self.lap is not None:
             g += self.lam * (self.lap @ x) / (4 * np.pi)
         return _tangent(x, g)
 
-    def precondition(self, x: FloatArray, g: FloatArray) -> FloatArray:
-        return _tangent(x, self.pre_lu.solve(_tangent(x, g)))
+    def precondition(self, g: FloatArray) -> FloatArray:
+        """Apply ``P = (L⁺ + M)⁻¹`` to each coordinate column (SPD, linear)."""
+        return self.pre_lu.solve(g)
 
 
 def _tangent(x: FloatArray, v: FloatArray) -> FloatArray:
@@ -203,36 +206,38 @@ def relax_area(
         return x, RelaxInfo(0, e0, e, e_area, 0, 0, "iterations=0")
 
     g = en.grad(x, d)
-    s_hist: list[FloatArray] = []
-    y_hist: list[FloatArray] = []
+    pg = en.precondition(g)
+    # Correction pairs (s, y, P y). With y = g_new − g (each gradient tangent at
+    # its own point) and a linear P, P y = P g_new − P g, so the two-loop
+    # recursion below needs just one preconditioner solve per iteration.
+    pairs: list[tuple[FloatArray, FloatArray, FloatArray]] = []
     history = [e]
     backtracks = rejected = 0
     reason = "max iterations"
     it = 0
     for it in range(1, iterations + 1):  # noqa: B007 - reported
-        # L-BFGS two-loop recursion with the Sobolev preconditioner as H0.
+        # L-BFGS two-loop recursion with H0 = γ P (P the Sobolev preconditioner).
         q = g.copy()
+        pq = pg.copy()
         alphas = []
-        for s, y in zip(reversed(s_hist), reversed(y_hist), strict=True):
-            rho = 1.0 / float(np.sum(y * s))
-            a = rho * float(np.sum(s * q))
+        for s_v, y_v, py_v in reversed(pairs):
+            rho = 1.0 / float(np.sum(y_v * s_v))
+            a = rho * float(np.sum(s_v * q))
             alphas.append((rho, a))
-            q -= a * y
-        r = en.precondition(x, q)
-        if s_hist:
-            hy = en.precondition(x, y_hist[-1])
-            r *= float(np.sum(s_hist[-1] * y_hist[-1])) / max(
-                float(np.sum(y_hist[-1] * hy)), 1e-300
-            )
-        for (rho, a), s, y in zip(reversed(alphas), s_hist, y_hist, strict=True):
-            b = rho * float(np.sum(y * r))
-            r += (a - b) * s
+            q -= a * y_v
+            pq -= a * py_v
+        r = pq
+        if pairs:
+            s_v, y_v, py_v = pairs[-1]
+            r *= float(np.sum(s_v * y_v)) / max(float(np.sum(y_v * py_v)), 1e-300)
+        for (rho, a), (s_v, y_v, _) in zip(reversed(alphas), pairs, strict=True):
+            b = rho * float(np.sum(y_v * r))
+            r += (a - b) * s_v
         p = -_tangent(x, r)
         slope = float(np.sum(g * p))
         if slope >= 0:  # not a descent direction: restart from the preconditioned gradient
-            s_hist.clear()
-            y_hist.clear()
-            p = -en.precondition(x, g)
+            pairs.clear()
+            p = -_tangent(x, pg)
             slope = float(np.sum(g * p))
         # Never move a vertex by more than ~0.5 rad in one trial step.
         step = min(1.0, 0.5 / max(float(np.linalg.norm(p, axis=1).max()), 1e-300))
@@ -250,22 +255,20 @@ def relax_area(
             step *= 0.5
             backtracks += 1
         if not accepted:
-            if s_hist:  # retry once without curvature memory
-                s_hist.clear()
-                y_hist.clear()
+            if pairs:  # retry once without curvature memory
+                pairs.clear()
                 continue
             reason = "line search failed"
             break
         g_new = en.grad(x_new, d_new)
+        pg_new = en.precondition(g_new)
         s_vec = x_new - x
-        y_vec = g_new - _tangent(x_new, g)  # transport old gradient by projection
+        y_vec = g_new - g
         if float(np.sum(s_vec * y_vec)) > 1e-12 * float(np.sum(s_vec * s_vec)):
-            s_hist.append(s_vec)
-            y_hist.append(y_vec)
-            if len(s_hist) > memory:
-                s_hist.pop(0)
-                y_hist.pop(0)
-        x, d, g, e, e_area = x_new, d_new, g_new, e_new, e_area_new
+            pairs.append((s_vec, y_vec, pg_new - pg))
+            if len(pairs) > memory:
+                pairs.pop(0)
+        x, d, g, pg, e, e_area = x_new, d_new, g_new, pg_new, e_new, e_area_new
         history.append(e)
         if len(history) > 10 and history[-11] - e <= tol * max(abs(history[-11]), 1e-12):
             reason = "converged"

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
 from ._geometry import (
     FloatArray,
@@ -40,6 +39,7 @@ from ._geometry import (
     corner_angles,
     cotangent_weights,
     face_areas,
+    factor_spd,
     laplacian,
     signed_volumes,
     vertex_areas,
@@ -99,7 +99,7 @@ def _solve_dirichlet(lap: sp.csr_matrix, fixed: np.ndarray, fixed_values: FloatA
     l_fb = lap[free][:, fixed]
     out = np.empty((len(fixed), fixed_values.shape[1]))
     out[fixed] = fixed_values
-    out[free] = splu(l_ff).solve(-(l_fb @ fixed_values))
+    out[free] = factor_spd(l_ff).solve(-(l_fb @ fixed_values))
     return out
 
 

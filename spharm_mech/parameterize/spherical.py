@@ -155,6 +155,7 @@ def parameterize_sphere(
     mobius_applied = bool(np.all(signed_volumes(balanced, faces) > 0))
     if mobius_applied:
         sphere = balanced
+    initial = map_quality(verts, faces, sphere)
     t2 = time.perf_counter()
 
     sphere, relax = relax_area(
@@ -175,6 +176,8 @@ def parameterize_sphere(
             "conformal_pole_fix": bool(info.pole_fix_applied),
             "mobius_applied": mobius_applied,
             "mobius_iterations": int(n_mobius),
+            "initial_area_log_ratio_abs_p95": initial["area_log_ratio_abs_p95"],
+            "initial_conformal_distortion_p95": initial["conformal_distortion_p95"],
             "relax_iterations": int(relax.iterations),
             "relax_stop_reason": relax.stop_reason,
             "relax_conformal_weight": float(conformal_weight),
