@@ -51,8 +51,14 @@ def bench_sh_transforms(lmax: int = 36, repeats: int = 7, seed: int = 0) -> dict
 
     theta, phi = grid.mesh()
     basis = real_sh(lmax, theta.ravel(), phi.ravel(), derivatives=2)
-    keys = {"value": "y", "theta": "y_t", "phi": "y_p", "theta2": "y_tt",
-            "thetaphi": "y_tp", "phi2": "y_pp"}  # fmt: skip
+    keys = {
+        "value": "y",
+        "theta": "y_t",
+        "phi": "y_p",
+        "theta2": "y_tt",
+        "thetaphi": "y_tp",
+        "phi2": "y_pp",
+    }
     weights = (grid.solid_angle_weights / (4.0 * np.pi)).ravel()
 
     def dense():
@@ -61,9 +67,7 @@ def bench_sh_transforms(lmax: int = 36, repeats: int = 7, seed: int = 0) -> dict
 
     fast_out, fast_coeffs = fast()
     dense_out, dense_coeffs = dense()
-    diff = max(
-        float(np.abs(fast_out[d].reshape(-1, 3) - dense_out[d]).max()) for d in names
-    )
+    diff = max(float(np.abs(fast_out[d].reshape(-1, 3) - dense_out[d]).max()) for d in names)
     diff = max(diff, float(np.abs(fast_coeffs - dense_coeffs).max()))
     t_fast = median_time(fast, repeats)
     t_dense = median_time(dense, repeats)

@@ -40,8 +40,10 @@ def _cmd_synthetic(args: argparse.Namespace) -> int:
     embryo = synthetic_embryo(lmax=args.lmax, n_nuclei=args.n_nuclei, seed=args.seed)
     write_shp3(embryo.shape, out / "embryo.shp3")
     embryo.nuclei.to_csv(out / "nuclei.csv", index=False, float_format="%.6f")
-    print(f"synthetic embryo: {out / 'embryo.shp3'} and {len(embryo.nuclei)} nuclei in "
-          f"{out / 'nuclei.csv'}")  # fmt: skip
+    print(
+        f"synthetic embryo: {out / 'embryo.shp3'} and {len(embryo.nuclei)} nuclei in "
+        f"{out / 'nuclei.csv'}"
+    )
     return 0
 
 
@@ -89,8 +91,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("measure", help="area, volume and curvature integrals of a .shp3 shape")
     p.add_argument("shape", type=Path)
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--oversampling", type=float, default=None,
-                   help="quadrature nodes per (Lmax+1) in theta (default 3)")  # fmt: skip
+    p.add_argument(
+        "--oversampling",
+        type=float,
+        default=None,
+        help="quadrature nodes per (Lmax+1) in theta (default 3)",
+    )
     p.set_defaults(func=_cmd_measure)
 
     p = sub.add_parser("synthetic", help="write the synthetic embryo (.shp3 + nuclei CSV)")
@@ -115,8 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_align)
 
     p = sub.add_parser("bench", help="benchmarks against in-process baselines, as ratios")
-    p.add_argument("--stage", nargs="+", default=["sh"], choices=["sh"],
-                   help="which benchmarks to run")  # fmt: skip
+    p.add_argument(
+        "--stage", nargs="+", default=["sh"], choices=["sh"], help="which benchmarks to run"
+    )
     p.set_defaults(func=_cmd_bench)
     return parser
 

@@ -68,8 +68,14 @@ def test_derivatives_match_finite_differences(lmax):
     phi = rng.uniform(-np.pi, np.pi, 30)
     h = 1e-5
     y = real_sh(lmax, theta, phi, derivatives=2)
-    plus_t, minus_t = real_sh(lmax, theta + h, phi, derivatives=1), real_sh(lmax, theta - h, phi, derivatives=1)
-    plus_p, minus_p = real_sh(lmax, theta, phi + h, derivatives=1), real_sh(lmax, theta, phi - h, derivatives=1)
+    plus_t, minus_t = (
+        real_sh(lmax, theta + h, phi, derivatives=1),
+        real_sh(lmax, theta - h, phi, derivatives=1),
+    )
+    plus_p, minus_p = (
+        real_sh(lmax, theta, phi + h, derivatives=1),
+        real_sh(lmax, theta, phi - h, derivatives=1),
+    )
     scale = np.abs(y["y"]).max() * lmax**2
     checks = {
         "y_t": (plus_t["y"] - minus_t["y"]) / (2 * h),

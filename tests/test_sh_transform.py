@@ -8,7 +8,14 @@ import pytest
 from spharm_mech.sh.basis import real_sh
 from spharm_mech.sh.transform import DERIVATIVES, SHGrid, evaluate, grid_size
 
-KEYS = {"value": "y", "theta": "y_t", "phi": "y_p", "theta2": "y_tt", "thetaphi": "y_tp", "phi2": "y_pp"}
+KEYS = {
+    "value": "y",
+    "theta": "y_t",
+    "phi": "y_p",
+    "theta2": "y_tt",
+    "thetaphi": "y_tp",
+    "phi2": "y_pp",
+}
 
 
 @pytest.fixture(scope="module")

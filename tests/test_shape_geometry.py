@@ -64,7 +64,9 @@ def test_pointwise_geometry_matches_grid_geometry():
     grid = shape.geometry()
     theta, phi = grid.grid.mesh()
     local = shape.local_geometry_at(theta.ravel()[::37], phi.ravel()[::37])
-    np.testing.assert_allclose(local["mean_curvature"], grid.mean_curvature.ravel()[::37], rtol=1e-10)
+    np.testing.assert_allclose(
+        local["mean_curvature"], grid.mean_curvature.ravel()[::37], rtol=1e-10
+    )
 
 
 def test_truncate_and_triangulate():

@@ -14,8 +14,11 @@ from spharm_mech.surface.shape import SHShape
 
 def test_round_trip_is_exact(tmp_path):
     rng = np.random.default_rng(0)
-    shape = SHShape(rng.normal(size=(49, 3)) * 1e3, {"sna": rng.normal(size=49), "hbP__6]": rng.random(49)},
-                    {"provenance": {"test": True}})  # fmt: skip
+    shape = SHShape(
+        rng.normal(size=(49, 3)) * 1e3,
+        {"sna": rng.normal(size=49), "hbP__6]": rng.random(49)},
+        {"provenance": {"test": True}},
+    )
     path = write_shp3(shape, tmp_path / "s.shp3")
     back = read_shp3(path)
     assert np.array_equal(back.coeffs, shape.coeffs)
@@ -27,8 +30,12 @@ def test_round_trip_is_exact(tmp_path):
 
 
 def test_original_files_load(original_dir):
-    for name in ("sphere_default.shp3", "basis_function.shp3", "Demo_curvature_accuracy.shp3",
-                 "vfi_result.shp3"):  # fmt: skip
+    for name in (
+        "sphere_default.shp3",
+        "basis_function.shp3",
+        "Demo_curvature_accuracy.shp3",
+        "vfi_result.shp3",
+    ):
         shape = read_shp3(original_dir / name)
         assert abs(shape.measure()["total_gaussian_curvature"] - 1.0) < 1e-6
     vfi = read_shp3(original_dir / "vfi_result.shp3")
@@ -68,17 +75,21 @@ def test_vfi_result_reproduces_bdtnp_embryo(original_dir, data_dir):
     mirrored = xyz[n_half:] * [1.0, -1.0, 1.0]
     _, partner = cKDTree(xyz[:n_half]).query(mirrored)
     genes = ["sna", "twi", "hkb"]
-    nuclei_values = {g: np.concatenate([dge[g].to_numpy(), dge[g].to_numpy()[partner]]) for g in genes}
+    nuclei_values = {
+        g: np.concatenate([dge[g].to_numpy(), dge[g].to_numpy()[partner]]) for g in genes
+    }
     tri = vfi.triangulate(5)
 
     def unit(a):
         return (a - a.min()) / (a.max() - a.min())
 
     transform, _ = rigid_register(
-        xyz, tri.verts, allow_reflection=True,
+        xyz,
+        tri.verts,
+        allow_reflection=True,
         point_features=np.column_stack([unit(nuclei_values[g]) for g in genes]),
         surface_features=np.column_stack([unit(tri.point_fields[g + "__6"]) for g in genes]),
-    )  # fmt: skip
+    )
     distance, triangle, bary = distances_to_mesh(transform.apply(xyz), tri.verts, tri.faces)
     assert np.median(distance) < 3.0
     for g in genes:

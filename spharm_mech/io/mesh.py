@@ -41,8 +41,11 @@ def write_mesh(
             raise ValueError(
                 f"point field {name!r} has {values.shape[0]} values for {len(verts)} vertices"
             )
-    mesh = meshio.Mesh(np.asarray(verts, float), [("triangle", np.asarray(faces, np.int64))],
-                       point_data=data if fmt != "obj" else {})  # fmt: skip
+    mesh = meshio.Mesh(
+        np.asarray(verts, float),
+        [("triangle", np.asarray(faces, np.int64))],
+        point_data=data if fmt != "obj" else {},
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
     kwargs = {"binary": True} if fmt in ("vtk", "ply") else {}

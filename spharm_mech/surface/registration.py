@@ -123,8 +123,15 @@ def rigid_register(
         start = vs.T @ np.diag(signs) @ vp
         if not allow_reflection and np.linalg.det(start) < 0:
             continue
-        transform = _icp(points, tree, surface_points, RigidTransform(start, cs - start @ cp),
-                         point_features=None, iterations=iterations, tolerance=tolerance)  # fmt: skip
+        transform = _icp(
+            points,
+            tree,
+            surface_points,
+            RigidTransform(start, cs - start @ cp),
+            point_features=None,
+            iterations=iterations,
+            tolerance=tolerance,
+        )
         score = float(np.median(tree.query(transform.apply(points))[0]))
         if best is None or score < best[0]:
             best = (score, transform)
@@ -132,14 +139,22 @@ def rigid_register(
     transform = best[1]
     if point_features is not None and surface_features is not None:
         joint = cKDTree(np.column_stack([surface_points, feature_scale * surface_features]))
-        transform = _icp(points, joint, surface_points, transform,
-                         point_features=feature_scale * point_features,
-                         iterations=iterations, tolerance=tolerance)  # fmt: skip
+        transform = _icp(
+            points,
+            joint,
+            surface_points,
+            transform,
+            point_features=feature_scale * point_features,
+            iterations=iterations,
+            tolerance=tolerance,
+        )
     return transform, tree.query(transform.apply(points))[0]
 
 
 def _compose(outer: RigidTransform, inner: RigidTransform) -> RigidTransform:
-    return RigidTransform(outer.matrix @ inner.matrix, outer.matrix @ inner.translation + outer.translation)
+    return RigidTransform(
+        outer.matrix @ inner.matrix, outer.matrix @ inner.translation + outer.translation
+    )
 
 
 def distances_to_mesh(
@@ -159,7 +174,8 @@ def distances_to_mesh(
 
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(
-        o3d.core.Tensor(np.asarray(verts, np.float32)), o3d.core.Tensor(np.asarray(faces, np.uint32))
+        o3d.core.Tensor(np.asarray(verts, np.float32)),
+        o3d.core.Tensor(np.asarray(faces, np.uint32)),
     )
     query = o3d.core.Tensor(np.asarray(points, np.float32))
     closest = scene.compute_closest_points(query)

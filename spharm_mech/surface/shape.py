@@ -9,8 +9,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.conventions import lmax_from_count, n_coefficients
-from spharm_mech.sh.transform import SHGrid, evaluate
 from spharm_mech.sh.basis import real_sh
+from spharm_mech.sh.transform import SHGrid, evaluate
 from spharm_mech.surface.geometry import SurfaceGeometry, local_geometry, surface_geometry
 from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
 

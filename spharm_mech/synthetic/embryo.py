@@ -190,9 +190,14 @@ def synthetic_embryo(
     metadata = {
         "frame": dict(CANONICAL_AXES),
         "frame_note": "canonical (x a-p, y l-r, z d-v); anterior at -x, ventral at -z",
-        "provenance": {"generator": "spharm_mech.synthetic.synthetic_embryo", "seed": seed,
-                       "lmax": lmax, "n_nuclei": n_nuclei, "synthetic": True},
-    }  # fmt: skip
+        "provenance": {
+            "generator": "spharm_mech.synthetic.synthetic_embryo",
+            "seed": seed,
+            "lmax": lmax,
+            "n_nuclei": n_nuclei,
+            "synthetic": True,
+        },
+    }
     shape = SHShape(outline.coeffs, fields, metadata)
     _, _, xyz = _poisson_disk_on_shape(outline, n_nuclei, rng)
     genes = gene_patterns(xyz, x_range)
