@@ -13,14 +13,14 @@ and a grid evaluation costs minutes. Greedy centre reduction (Carr 2001)
 still needs a global solve per greedy round and a fast multipole method to
 evaluate. Partition of unity (Ohtake et al. 2003; Tobor et al. 2006) keeps
 Carr's kernel and constraints but solves them *locally*: the surface is
-covered by overlapping balls of a few hundred centres; each ball gets its
+covered by overlapping balls of ~150 centres (``patch_size``); each ball gets its
 own φ(r) = r + linear RBF (an exact interpolant of its centres, solved
 densely with LAPACK), and the local functions are blended with normalised
 Wendland C² weights ``w(t) = (1 − t)⁴(4t + 1)``, ``t = |x − c| / R``.
 Because the weights are C² and form a partition of unity, the blend is as
 smooth as the local interpolants and has no seams; near each data point it
 inherits the interpolation property from every covering ball. Cost is
-linear in the number of points (≈ patches × 300³) and each grid value needs
+linear in the number of points (≈ n_patches × patch_size³) and each grid value needs
 only the handful of balls that cover it, so the function is evaluated only
 in a narrow slab around the surface: grid points where Hoppe's cheap
 tangent-plane distance ``n_p · (x − p)`` to the nearest sample p is small.
@@ -207,8 +207,8 @@ def fit_pu_rbf(
     values: np.ndarray,
     surface_xyz: np.ndarray,
     *,
-    patch_size: int = 200,
-    overlap: float = 2.5,
+    patch_size: int = 150,
+    overlap: float = 2.0,
     smoothing: float = 0.0,
     min_nodes: int = 30,
 ) -> PURBF:
@@ -227,8 +227,10 @@ def fit_pu_rbf(
         Target number of constraints per ball (a few hundred: the local
         solve costs O(patch_size³)).
     overlap : float
-        Ball radius / ball spacing. ≥ 2 keeps every point well inside at
-        least one ball, so the blend never relies on vanishing weights.
+        Ball radius / cover step: the balls are centred on a greedy cover of
+        the surface points, each point within ``R / overlap`` of a centre, so
+        overlap ≥ 2 keeps every point well inside at least one ball and the
+        blend never relies on vanishing weights.
     smoothing : float
         Ridge added to the kernel diagonal (Carr's smoothing spline, in units
         of f per unit scaled distance). 0 = exact interpolation.
@@ -326,8 +328,8 @@ def rbf_implicit_surface(
     spacing: float | None = None,
     offset: float | None = None,
     band: float | None = None,
-    patch_size: int = 200,
-    overlap: float = 2.5,
+    patch_size: int = 150,
+    overlap: float = 2.0,
     smoothing: float = 0.0,
 ) -> ImplicitGrid:
     """Carr-style RBF implicit function of a point cloud, sampled on a grid.

@@ -20,6 +20,7 @@ import numpy as np
 from spharm_mech.errors import InputError
 from spharm_mech.io.points import PointCloud
 from spharm_mech.reconstruct.mesh import (
+    MeshCheckError,
     check_genus0,
     clean_mesh,
     orient_outward,
@@ -101,6 +102,15 @@ def poisson_mesh(
     return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.triangles, dtype=np.int64)
 
 
+def _simplify(v, f, target_triangles, relax_iterations):
+    """Decimate (if requested) and relax a cleaned dense mesh; returns outward (v, f)."""
+    if target_triangles is not None and len(f) > target_triangles:
+        v, f = clean_mesh(v, f, target_triangles=target_triangles, taubin_iterations=0)
+    if relax_iterations > 0:
+        v = relax_tangential(v, f, iterations=relax_iterations)
+    return v, orient_outward(v, f)
+
+
 def reconstruct_surface(
     points: PointCloud | np.ndarray,
     *,
@@ -141,7 +151,10 @@ def reconstruct_surface(
         RBF parameters, see :func:`~spharm_mech.reconstruct.rbf.rbf_implicit_surface`.
     check : bool
         Run :func:`~spharm_mech.reconstruct.mesh.check_genus0` and raise
-        :class:`~spharm_mech.reconstruct.mesh.MeshCheckError` on failure.
+        :class:`~spharm_mech.reconstruct.mesh.MeshCheckError` (naming the
+        failed check) on failure. If the decimated/relaxed mesh fails, it is
+        rebuilt once without relaxation and then without decimation; the
+        variant used is recorded in ``params["fallback"]`` (None normally).
     self_intersection : bool
         Include the (slowest) self-intersection test in the checks.
 
@@ -184,16 +197,27 @@ def reconstruct_surface(
         v, f = poisson_mesh(xyz, normals, spacing=spacing)
         lap("poisson")
     # Smooth the dense isosurface first (grid staircase), then decimate.
-    v, f = clean_mesh(v, f, taubin_iterations=taubin_iterations)
-    if target_triangles is not None and len(f) > target_triangles:
-        v, f = clean_mesh(v, f, target_triangles=target_triangles, taubin_iterations=0)
-    if relax_iterations > 0:
-        v = relax_tangential(v, f, iterations=relax_iterations)
-    f = orient_outward(v, f)
+    v_dense, f_dense = clean_mesh(v, f, taubin_iterations=taubin_iterations)
+    v, f = _simplify(v_dense, f_dense, target_triangles, relax_iterations)
     lap("clean")
-    checks = {}
+    checks, fallback = {}, None
     if check:
-        checks = check_genus0(v, f, self_intersection=self_intersection, name=name)
+        try:
+            checks = check_genus0(v, f, self_intersection=self_intersection, name=name)
+        except MeshCheckError as exc:
+            # Decimation/relaxation can (rarely) fold a triangle; the dense
+            # isosurface itself is manifold by construction. Retry once without
+            # relaxation, then fall back to the dense mesh, and record it.
+            for fb, (tt, ri) in (("no_relax", (target_triangles, 0)), ("dense", (None, 0))):
+                v, f = _simplify(v_dense, f_dense, tt, ri)
+                try:
+                    checks = check_genus0(v, f, self_intersection=self_intersection, name=name)
+                    fallback = f"{fb} (after '{exc.check}' failed)"
+                    break
+                except MeshCheckError:
+                    continue
+            else:
+                raise exc from None
         lap("check")
     timings["total"] = float(sum(timings.values()))
     params = {
@@ -202,6 +226,7 @@ def reconstruct_surface(
         "target_triangles": target_triangles,
         "taubin_iterations": taubin_iterations,
         "relax_iterations": relax_iterations,
+        "fallback": fallback,
     }
     if method == "rbf":
         params.update(
