@@ -55,6 +55,37 @@ def ellipsoid_points(a: float, b: float, c: float, n: int, seed: int = 0) -> np.
     return np.concatenate(out)[:n]
 
 
+def bent_capsule(rc: float = 60.0, r: float = 20.0, theta: float = 1.5 * np.pi,
+                 n: int = 4000, seed: int = 0):
+    """Points, analytic normals, area and volume of a tube of radius r around a
+    circular arc (radius rc, angle theta) closed by hemispheres: genus 0 but not
+    star-shaped about its centroid. Area 2πr·rc·θ + 4πr², volume πr²·rc·θ + 4πr³/3
+    (Pappus)."""
+    rng = np.random.default_rng(seed)
+    a_tube, a_caps = 2 * np.pi * r * rc * theta, 4 * np.pi * r * r
+    nt = int(n * a_tube / (a_tube + a_caps))
+    nc = n - nt
+    t, a = rng.uniform(0, theta, 4 * nt), rng.uniform(0, 2 * np.pi, 4 * nt)
+    keep = rng.random(4 * nt) < (rc + r * np.cos(a)) / (rc + r)  # area element
+    t, a = t[keep][:nt], a[keep][:nt]
+    radial = np.column_stack([np.cos(t), np.sin(t), np.zeros_like(t)])
+    nrm = np.cos(a)[:, None] * radial + np.sin(a)[:, None] * np.array([0.0, 0.0, 1.0])
+    x = rc * radial + r * nrm
+    u = rng.normal(size=(nc, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    ends = [(np.array([rc, 0.0, 0.0]), np.array([0.0, -1.0, 0.0])),
+            (rc * np.array([np.cos(theta), np.sin(theta), 0.0]),
+             np.array([-np.sin(theta), np.cos(theta), 0.0]))]
+    xs, ns = [x], [nrm]
+    for (c, tangent), uu in zip(ends, (u[: nc // 2], u[nc // 2 :]), strict=True):
+        uu = np.where((uu @ tangent)[:, None] < 0, -uu, uu)
+        xs.append(c + r * uu)
+        ns.append(uu)
+    area = a_tube + a_caps
+    vol = np.pi * r * r * rc * theta + 4 / 3 * np.pi * r**3
+    return np.vstack(xs), np.vstack(ns), area, vol
+
+
 def point_to_mesh(verts: np.ndarray, faces: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Exact point-to-triangle-mesh distances (open3d ray-casting scene)."""
     import open3d as o3d
@@ -101,6 +132,18 @@ def test_normals_outward_on_ellipsoid():
     cos = np.einsum("ij,ij->i", n, g)
     assert cos.min() > 0.8 and np.median(cos) > 0.99
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-9)
+
+
+def test_normals_and_surface_non_star_shaped():
+    x, n_true, area, vol = bent_capsule()
+    # A centroid-radial orientation would get many of these wrong.
+    assert (np.einsum("ij,ij->i", x - x.mean(axis=0), n_true) < 0).sum() > 500
+    n = estimate_normals(x)
+    assert np.einsum("ij,ij->i", n, n_true).min() > 0.9
+    rep = reconstruct_surface(x, spacing=2.0).checks
+    assert rep["ok"] and rep["euler"] == 2
+    assert rep["area"] == pytest.approx(area, rel=0.01)
+    assert rep["volume"] == pytest.approx(vol, rel=0.01)
 
 
 def test_wendland_weight():
@@ -286,3 +329,16 @@ def test_lightsheet_mesh_hole_filling(lightsheet_path: Path):
     assert rep["area"] == pytest.approx(mesh_area(v, f), rel=0.01)
     # The original vertices are untouched.
     np.testing.assert_array_equal(vc[: len(v)], v)
+
+
+def test_benchmark_surfacing_reports_ratios():
+    from spharm_mech.reconstruct.bench import benchmark_surfacing
+
+    x = ellipsoid_points(250.0, 100.0, 100.0, 1500, seed=5)
+    out = benchmark_surfacing(x, dense_subset=400, n_eval=2000)
+    assert out["dense_extrapolated"] and "extrapolated" in out["note"]
+    assert out["dense_n_centres"] <= 1200
+    for key in ("ours_s", "poisson_s", "dense_fit_s", "dense_fit_full_s", "dense_vs_ours",
+                "poisson_vs_ours", "ours_peak_rss_mb"):
+        assert np.isfinite(out[key]) and out[key] > 0
+    assert out["ours_area"] == pytest.approx(ELLIPSOID_AREA, rel=0.02)
