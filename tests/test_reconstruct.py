@@ -23,6 +23,7 @@ from spharm_mech.reconstruct import (
     mesh_area,
     orient_outward,
     reconstruct_surface,
+    repair_mesh,
     signed_volume,
     surface_from_points,
 )
@@ -329,6 +330,10 @@ def test_lightsheet_mesh_hole_filling(lightsheet_path: Path):
     assert rep["area"] == pytest.approx(mesh_area(v, f), rel=0.01)
     # The original vertices are untouched.
     np.testing.assert_array_equal(vc[: len(v)], v)
+    # One-call repair gives the same result and reports what it did.
+    vr, fr, rep2 = repair_mesh(v, f, name=lightsheet_path.name)
+    assert rep2["ok"] and rep2["n_holes_closed"] == 2 and rep2["n_boundary_edges_in"] == 34
+    assert rep2["volume"] == pytest.approx(rep["volume"], rel=1e-9)
 
 
 def test_benchmark_surfacing_reports_ratios():

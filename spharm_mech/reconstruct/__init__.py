@@ -2,7 +2,7 @@
 
 Main entry points: :func:`surface_from_points` / :func:`reconstruct_surface`
 (points → mesh), :func:`load_mesh`, :func:`close_holes` and
-:func:`check_genus0` (mesh inputs), :func:`estimate_normals`,
+:func:`check_genus0`, :func:`repair_mesh` (mesh inputs), :func:`estimate_normals`,
 :func:`rbf_implicit_surface`.
 """
 
@@ -14,6 +14,7 @@ from spharm_mech.reconstruct.mesh import (
     load_mesh,
     mesh_area,
     orient_outward,
+    repair_mesh,
     signed_volume,
     triangle_quality,
 )
@@ -37,6 +38,7 @@ __all__ = [
     "orient_outward",
     "rbf_implicit_surface",
     "reconstruct_surface",
+    "repair_mesh",
     "signed_volume",
     "surface_from_points",
     "triangle_quality",

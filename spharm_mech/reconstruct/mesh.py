@@ -31,6 +31,7 @@ __all__ = [
     "check_genus0",
     "triangle_quality",
     "relax_tangential",
+    "repair_mesh",
 ]
 
 
@@ -486,3 +487,57 @@ def relax_tangential(
         d[fixed] = 0.0
         V += step * d
     return V
+
+
+def repair_mesh(
+    verts: np.ndarray,
+    faces: np.ndarray,
+    *,
+    max_loop: int | None = 200,
+    self_intersection: bool = True,
+    name: str = "mesh",
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Make an input mesh (e.g. a segmented light-sheet surface) a checked genus-0 sphere.
+
+    Merges duplicated vertices, drops degenerate/duplicated triangles and
+    unused vertices, closes holes (:func:`close_holes`), orients faces
+    outward and runs :func:`check_genus0`.
+
+    Parameters
+    ----------
+    verts : (V, 3) float ndarray
+        µm.
+    faces : (F, 3) int ndarray
+    max_loop : int, optional
+        Largest hole (boundary edges per loop) that will be closed.
+    self_intersection : bool
+        Include the self-intersection test.
+    name : str
+        Used in error messages (e.g. the file name).
+
+    Returns
+    -------
+    verts : (V', 3) float ndarray
+    faces : (F', 3) int ndarray
+    report : dict
+        :func:`check_genus0` report plus ``n_holes_closed`` and
+        ``n_boundary_edges_in``.
+
+    Raises
+    ------
+    MeshCheckError
+        Naming the failed check.
+    """
+    m = to_open3d(verts, faces)
+    m.remove_duplicated_vertices()
+    m.remove_degenerate_triangles()
+    m.remove_duplicated_triangles()
+    m.remove_unreferenced_vertices()
+    v, f = from_open3d(m)
+    loops = boundary_loops(f)
+    n_bnd = int(sum(len(lp) for lp in loops))
+    v, f = close_holes(v, f, max_loop=max_loop)
+    f = orient_outward(v, f)
+    rep = check_genus0(v, f, self_intersection=self_intersection, name=name)
+    rep.update(n_holes_closed=len(loops), n_boundary_edges_in=n_bnd)
+    return v, f, rep
