@@ -1,0 +1,41 @@
+"""Activity maps from gene fields (Supplementary Note 8); see :mod:`.maps`."""
+
+from spharm_mech.activity.maps import (
+    DEFAULT_NUCLEAR_SPACING,
+    EXPONENT_FLOOR,
+    KINDS,
+    ActivityEvent,
+    ActivityResult,
+    activity_map,
+    apply_activity,
+    band_length,
+    cephalic_furrow_event,
+    event_signal,
+    find_gene_field,
+    hexagonal_spacing,
+    mesoderm_event,
+    normalise_values,
+    threshold_for_area,
+    ventral_furrow_event,
+    weighted_percentile,
+)
+
+__all__ = [
+    "DEFAULT_NUCLEAR_SPACING",
+    "EXPONENT_FLOOR",
+    "KINDS",
+    "ActivityEvent",
+    "ActivityResult",
+    "activity_map",
+    "apply_activity",
+    "band_length",
+    "cephalic_furrow_event",
+    "event_signal",
+    "find_gene_field",
+    "hexagonal_spacing",
+    "mesoderm_event",
+    "normalise_values",
+    "threshold_for_area",
+    "ventral_furrow_event",
+    "weighted_percentile",
+]

@@ -1,0 +1,669 @@
+"""Gene-defined activity maps on an SH surface (Supplementary Note 8).
+
+An *activity map* ``a(θ, φ) ∈ [0, 1]`` marks where tissue tries to bend
+(the mechanics raises the preferred curvature and stiffness there). It is
+built from gene fields of the shape in four steps:
+
+1. **Normalise** each gene's grid values to [0, 1] over the surface
+   (:func:`normalise_values`): min–max, or area-weighted percentiles for
+   robustness against SH ringing/outliers. Because the bounds are taken over
+   the surface (with area weights for percentiles), not as an L2 norm over
+   grid points as in the original, the result does not change with the grid.
+2. **Combine** them into a signal (:func:`event_signal`):
+   ``S = Π_g Ī_g^{α_g} · exp(−γ_h Ī_hkb)``. Exponents may be negative and
+   then act as written (``Ī^{-1}`` is high where the gene is low); to keep
+   ``0^{-1}`` finite, ``Ī`` is floored at :data:`EXPONENT_FLOOR` before a
+   negative power. (The original silently treated negative exponents as +1.)
+3. **Threshold** the signal at ε so that the active *area* equals a target
+   (:func:`threshold_for_area`): grid values are sorted and their
+   surface-area quadrature weights accumulated, so the fraction is measured
+   in µm², not in grid points, and the same ε is found on any grid.
+4. **Store** the map on the shape as field ``activity_<name>``. A binary map
+   projected onto SH at Lmax rings (Gibbs, ~9 % overshoot at the edge), so
+   the *stored field* is that SH projection (for files, plots, viewers)
+   while :class:`ActivityResult` also keeps the exact binary grid map for
+   the mechanics. The mechanics should call :func:`activity_map` on its own
+   quadrature grid (cheap) rather than resynthesise the ringing field.
+
+Kinds of event (:class:`ActivityEvent`):
+
+``"mesoderm"``
+    ``Ī_sna^α Ī_twi^β exp(−γ_h Ī_hkb) > ε`` with ε giving ``target_fraction``
+    of the total area (default 16 %: ~1,000 of ~6,000 cells, Note 8).
+``"dorsal_band"``
+    ``Ī_dl^α exp(−γ_h Ī_hkb) > ε`` with ε giving a band ``band_cells`` cells
+    wide: the active area equals ``band_cells × nuclear_spacing × ℓ`` where ℓ
+    is the band's a-p length (:func:`band_length`), solved self-consistently
+    (ℓ depends on ε). Equivalently the band's mean width, area / ℓ, equals
+    ``band_cells × nuclear_spacing``.
+``"gradient"``
+    The continuous signal itself (no threshold), min–max rescaled to [0, 1]
+    unless ``rescale=False``: a morphogen-gradient activity.
+``"expression"``
+    A single-gene threshold (e.g. Dfd for the cephalic furrow), ε as for
+    ``"mesoderm"``.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spharm_mech.errors import InputError
+from spharm_mech.sh.transform import SHGrid
+from spharm_mech.surface.align import first_order_matrix
+from spharm_mech.surface.geometry import SurfaceGeometry
+from spharm_mech.surface.shape import SHShape
+
+KINDS = ("mesoderm", "dorsal_band", "gradient", "expression")
+
+#: Floor applied to normalised gene values before a *negative* power, so
+#: ``Ī^α`` stays finite where a gene is absent (largest factor ``1e-3^α``).
+EXPONENT_FLOOR = 1e-3
+
+#: Default cell spacing (µm) for converting a band width in cells to µm: the
+#: hexagonal-packing centre-to-centre distance ``sqrt(2A / (√3 N))`` of the
+#: BDTNP blastoderm (A = 0.1492 mm² through cell centres, N ≈ 6,078 nuclei)
+#: ≈ 5.3 µm, i.e. about one apical cell diameter. (The median nearest-
+#: neighbour distance of the same nuclei, 4.1 µm, underestimates the spacing
+#: because positional noise makes the *nearest* neighbour closer than the mean.)
+DEFAULT_NUCLEAR_SPACING = 5.3
+
+#: Default active-area fraction per thresholded kind.
+DEFAULT_TARGET_FRACTION = {"mesoderm": 0.16, "expression": 0.05}
+
+#: Default genes (gene → exponent) per kind.
+DEFAULT_GENES = {
+    "mesoderm": {"sna": 1.0, "twi": 1.0},
+    "dorsal_band": {"dl": 1.0},
+    "gradient": {"dl": 1.0},
+    "expression": {"Dfd": 1.0},
+}
+
+#: Alternative names of genes in field tags (lower case). BDTNP/original
+#: files tag genes ``<name>__<cohort>`` and call dl ``dorsal``.
+GENE_ALIASES: dict[str, tuple[str, ...]] = {
+    "dl": ("dl", "dorsal"),
+    "sna": ("sna", "snail"),
+    "twi": ("twi", "twist"),
+    "hkb": ("hkb", "huckebein"),
+    "dfd": ("dfd", "deformed"),
+    "eve": ("eve", "even-skipped"),
+    "ftz": ("ftz", "fushi-tarazu"),
+}
+
+
+def hexagonal_spacing(area: float, n_cells: int) -> float:
+    """Centre-to-centre spacing (µm) of ``n_cells`` hexagonally packed over ``area`` (µm²)."""
+    return float(np.sqrt(2.0 * area / (np.sqrt(3.0) * n_cells)))
+
+
+# -- events -----------------------------------------------------------------------
+@dataclass(frozen=True)
+class ActivityEvent:
+    """One named morphogenetic event and how its activity map is built.
+
+    Parameters
+    ----------
+    name : str
+        Event name; the map is stored as field ``activity_<name>``.
+    kind : {"mesoderm", "dorsal_band", "gradient", "expression"}
+        See the module docstring.
+    genes : mapping of str to float, optional
+        Gene → exponent (α, β, ...). Names may be aliases (``"sna"`` finds
+        ``"sna__6"``, ``"dl"`` finds ``"dorsal"``). Default per kind
+        (:data:`DEFAULT_GENES`); ``"expression"`` needs exactly one gene.
+    hkb_decay : float
+        γ_h of the repressor factor ``exp(−γ_h Ī_hkb)``; 0 switches it off.
+    repressor : str or None
+        Gene of the decay factor (default ``"hkb"``); None switches it off.
+    target_fraction : float, optional
+        Active area / total area for ``"mesoderm"`` and ``"expression"``
+        (default :data:`DEFAULT_TARGET_FRACTION`); for ``"dorsal_band"`` it
+        overrides ``band_cells`` when given.
+    band_cells : float
+        Band width in cells for ``"dorsal_band"``.
+    nuclear_spacing : float
+        Cell spacing (µm) used to turn ``band_cells`` into µm.
+    gamma : float
+        Preferred-curvature multiplier of the active region (carried for the
+        mechanics, unused here).
+    stiffness_ratio : float
+        Active/passive stiffness ratio (carried for the mechanics).
+    percentiles : (float, float)
+        Area-weighted percentiles mapped to 0 and 1 when normalising genes;
+        (0, 100) is plain min–max.
+    rescale : bool
+        ``"gradient"`` only: min–max rescale the signal to [0, 1].
+    """
+
+    name: str
+    kind: str = "mesoderm"
+    genes: Mapping[str, float] | None = None
+    hkb_decay: float = 1.0
+    repressor: str | None = "hkb"
+    target_fraction: float | None = None
+    band_cells: float = 8.0
+    nuclear_spacing: float = DEFAULT_NUCLEAR_SPACING
+    gamma: float = 20.0
+    stiffness_ratio: float = 20.0
+    percentiles: tuple[float, float] = (0.0, 100.0)
+    rescale: bool = True
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise InputError(f"activity event {self.name!r}: kind {self.kind!r} not in {KINDS}")
+        genes = dict(DEFAULT_GENES[self.kind] if self.genes is None else self.genes)
+        if not genes:
+            raise InputError(f"activity event {self.name!r}: no genes given")
+        if self.kind == "expression" and len(genes) != 1:
+            raise InputError(
+                f"activity event {self.name!r}: kind 'expression' takes one gene, got {list(genes)}"
+            )
+        object.__setattr__(self, "genes", {str(k): float(v) for k, v in genes.items()})
+        object.__setattr__(self, "percentiles", tuple(float(p) for p in self.percentiles))
+        lo, hi = self.percentiles
+        if not 0.0 <= lo < hi <= 100.0:
+            raise InputError(f"activity event {self.name!r}: bad percentiles {self.percentiles}")
+        if self.target_fraction is not None and not 0.0 < self.target_fraction < 1.0:
+            raise InputError(
+                f"activity event {self.name!r}: target_fraction must be in (0, 1), "
+                f"got {self.target_fraction}"
+            )
+        if self.band_cells <= 0 or self.nuclear_spacing <= 0:
+            raise InputError(f"activity event {self.name!r}: band_cells and spacing must be > 0")
+
+    @property
+    def field_name(self) -> str:
+        """Name of the shape field holding this map."""
+        return f"activity_{self.name}"
+
+    @property
+    def fraction(self) -> float | None:
+        """The target area fraction in effect (None for gradient / width-defined bands)."""
+        if self.target_fraction is not None:
+            return self.target_fraction
+        return DEFAULT_TARGET_FRACTION.get(self.kind)
+
+    def to_dict(self) -> dict:
+        """Plain-data form (for YAML/JSON configs and sidecars)."""
+        out = asdict(self)
+        out["genes"] = dict(self.genes)
+        out["percentiles"] = list(self.percentiles)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> ActivityEvent:
+        """Inverse of :meth:`to_dict`; unknown keys are an :class:`InputError`."""
+        known = set(cls.__dataclass_fields__)
+        unknown = set(data) - known
+        if unknown:
+            raise InputError(f"activity event: unknown keys {sorted(unknown)}; known {sorted(known)}")
+        return cls(**dict(data))
+
+
+def ventral_furrow_event(**changes) -> ActivityEvent:
+    """The paper's VFI map: dl × exp(−hkb), an 8-cell band (Note 8, Fig. 2a)."""
+    return ActivityEvent(**{"name": "vf", "kind": "dorsal_band", **changes})
+
+
+def mesoderm_event(**changes) -> ActivityEvent:
+    """The mesoderm primordium: sna × twi × exp(−hkb) over 16 % of the area (Note 8)."""
+    return ActivityEvent(**{"name": "mesoderm", "kind": "mesoderm", **changes})
+
+
+def cephalic_furrow_event(**changes) -> ActivityEvent:
+    """The cephalic furrow from Dfd (Note 11); no hkb factor, 5 % of the area by default."""
+    defaults = {"name": "cf", "kind": "expression", "genes": {"Dfd": 1.0}, "repressor": None}
+    return ActivityEvent(**{**defaults, **changes})
+
+
+# -- results ------------------------------------------------------------------------
+@dataclass
+class ActivityResult:
+    """An activity map on a grid and its SH projection.
+
+    Attributes
+    ----------
+    event : ActivityEvent
+    grid : SHGrid
+        Grid of ``values_grid`` and ``signal``.
+    values_grid : (nθ, nφ) float
+        The exact map in [0, 1] (binary for thresholded kinds): use this in
+        the mechanics.
+    coeffs : ((Lmax+1)²,) float
+        SH projection of ``values_grid`` at the shape's Lmax (what is stored
+        as the shape field; rings at the edges of a binary map).
+    signal : (nθ, nφ) float
+        The continuous gene product before thresholding.
+    threshold : float
+        ε on ``signal`` (NaN for ``"gradient"``).
+    area_fraction : float
+        ``∮ a dA / ∮ dA`` achieved on ``grid``.
+    area : float
+        ``∮ a dA`` (µm²).
+    total_area : float
+        Surface area (µm²).
+    centroid : (3,) float
+        Area-weighted centroid of the map (µm, shape frame).
+    band_length : float
+        a-p length ℓ of the active region (µm, :func:`band_length`).
+    mean_width : float
+        ``area / band_length`` (µm).
+    genes : dict of str to str
+        Requested gene → field name actually used.
+    """
+
+    event: ActivityEvent
+    grid: SHGrid
+    values_grid: NDArray[np.float64]
+    coeffs: NDArray[np.float64]
+    signal: NDArray[np.float64]
+    threshold: float
+    area_fraction: float
+    area: float
+    total_area: float
+    centroid: NDArray[np.float64]
+    band_length: float
+    mean_width: float
+    genes: dict[str, str] = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """JSON-friendly numbers (for sidecars and logs)."""
+        return {
+            "name": self.event.name,
+            "kind": self.event.kind,
+            "genes": dict(self.genes),
+            "threshold": self.threshold,
+            "area_fraction": self.area_fraction,
+            "area_um2": self.area,
+            "total_area_um2": self.total_area,
+            "centroid_um": [float(c) for c in self.centroid],
+            "band_length_um": self.band_length,
+            "mean_width_um": self.mean_width,
+            "gamma": self.event.gamma,
+            "stiffness_ratio": self.event.stiffness_ratio,
+            "grid": [self.grid.n_theta, self.grid.n_phi],
+        }
+
+
+# -- gene lookup ----------------------------------------------------------------------
+def _base_name(tag: str) -> str:
+    """Field tag → lower-case gene name: ``'sna__6' → 'sna'``, ``'hbP__6]' → 'hbp'``."""
+    return re.sub(r"__\d+$", "", tag.strip().rstrip("]")).lower()
+
+
+def find_gene_field(shape: SHShape, gene: str) -> str:
+    """The field of ``shape`` holding ``gene``, accepting aliases.
+
+    Exact tags win; otherwise the tag's gene part (cohort suffix ``__N``
+    dropped, case ignored) is matched against ``gene`` and its aliases
+    (:data:`GENE_ALIASES`, e.g. dl ↔ dorsal).
+
+    Raises
+    ------
+    InputError
+        If no field, or more than one, matches; the message lists the fields.
+    """
+    if gene in shape.fields:
+        return gene
+    wanted = {gene.lower(), *GENE_ALIASES.get(gene.lower(), ())}
+    for aliases in GENE_ALIASES.values():  # an alias given for a canonical name
+        if gene.lower() in aliases:
+            wanted.update(aliases)
+    matches = [n for n in shape.fields if _base_name(n) in wanted]
+    if len(matches) == 1:
+        return matches[0]
+    available = ", ".join(shape.field_names) or "(none)"
+    if not matches:
+        raise InputError(f"gene {gene!r} not found among the shape's fields: {available}")
+    raise InputError(f"gene {gene!r} is ambiguous: matches {matches}; name one of them exactly")
+
+
+# -- normalisation ---------------------------------------------------------------------
+def weighted_percentile(
+    values: NDArray[np.float64], weights: NDArray[np.float64], q: float | NDArray
+) -> NDArray[np.float64]:
+    """Area-weighted percentile(s) ``q`` (0–100) of ``values`` (any shape, flattened).
+
+    Linear interpolation of the weighted empirical CDF at the mid-points of
+    each sample's weight; q = 0 and 100 give the exact min and max.
+    """
+    v = np.ravel(values)
+    w = np.ravel(np.broadcast_to(weights, np.shape(values)))
+    order = np.argsort(v)
+    v, w = v[order], w[order]
+    cdf = (np.cumsum(w) - 0.5 * w) / w.sum()
+    cdf[0], cdf[-1] = 0.0, 1.0  # so 0 and 100 hit min and max exactly
+    return np.interp(np.asarray(q, dtype=float) / 100.0, cdf, v)
+
+
+def normalise_values(
+    values: NDArray[np.float64],
+    weights: NDArray[np.float64] | None = None,
+    *,
+    percentiles: tuple[float, float] = (0.0, 100.0),
+) -> NDArray[np.float64]:
+    """Map grid values to [0, 1] over the surface.
+
+    Parameters
+    ----------
+    values : (nθ, nφ) float
+        A field on the grid.
+    weights : (nθ, nφ) float, optional
+        Surface-area quadrature weights (µm²); needed for percentiles other
+        than (0, 100) so the bounds are area quantiles, not grid-point ones.
+    percentiles : (float, float)
+        Values at these area percentiles map to 0 and 1; outside is clipped.
+        (0, 100) is min–max.
+
+    Returns
+    -------
+    (nθ, nφ) float in [0, 1]; a constant field maps to zeros.
+    """
+    values = np.asarray(values, dtype=float)
+    lo_q, hi_q = percentiles
+    if (lo_q, hi_q) == (0.0, 100.0):
+        lo, hi = values.min(), values.max()
+    else:
+        if weights is None:
+            raise ValueError("percentile normalisation needs the area weights")
+        lo, hi = weighted_percentile(values, weights, [lo_q, hi_q])
+    span = hi - lo
+    if span <= 0:
+        return np.zeros_like(values)
+    return np.clip((values - lo) / span, 0.0, 1.0)
+
+
+def _power(values: NDArray[np.float64], exponent: float) -> NDArray[np.float64]:
+    """``Ī^α`` with the documented floor for negative α (see :data:`EXPONENT_FLOOR`)."""
+    if exponent == 0.0:
+        return np.ones_like(values)
+    if exponent < 0.0:
+        return np.maximum(values, EXPONENT_FLOOR) ** exponent
+    return values**exponent
+
+
+def event_signal(
+    shape: SHShape, event: ActivityEvent, grid: SHGrid, geometry: SurfaceGeometry
+) -> tuple[NDArray[np.float64], dict[str, str]]:
+    """The continuous gene product ``Π Ī_g^{α_g} · exp(−γ_h Ī_hkb)`` on ``grid``.
+
+    Returns
+    -------
+    signal : (nθ, nφ) float
+    used : dict of str to str
+        Requested gene → field name.
+    """
+    genes = dict(event.genes)
+    use_repressor = event.repressor is not None and event.hkb_decay != 0.0
+    names = {g: find_gene_field(shape, g) for g in genes}
+    if use_repressor:
+        names["__repressor__"] = find_gene_field(shape, event.repressor)
+    fields = np.stack([_coeffs_for(shape.fields[n], grid) for n in names.values()], axis=-1)
+    raw = grid.synthesize(fields)  # (nθ, nφ, F): all genes in one transform
+    norm = {
+        key: normalise_values(raw[..., i], geometry.area_weights, percentiles=event.percentiles)
+        for i, key in enumerate(names)
+    }
+    signal = np.ones(raw.shape[:2])
+    for gene, exponent in genes.items():
+        signal = signal * _power(norm[gene], exponent)
+    if use_repressor:
+        signal = signal * np.exp(-event.hkb_decay * norm["__repressor__"])
+    used = {g: names[g] for g in genes}
+    if use_repressor:
+        used[event.repressor] = names["__repressor__"]
+    return signal, used
+
+
+def _coeffs_for(coeffs: NDArray[np.float64], grid: SHGrid) -> NDArray[np.float64]:
+    """Truncate a series to the grid's Lmax (padding is done by the transform)."""
+    n = (grid.lmax + 1) ** 2
+    return coeffs[:n]
+
+
+# -- thresholds -------------------------------------------------------------------------
+def threshold_for_area(
+    signal: NDArray[np.float64], area_weights: NDArray[np.float64], fraction: float
+) -> float:
+    """ε such that ``∮_{signal > ε} dA = fraction · ∮ dA``.
+
+    Grid values are sorted in decreasing order and their area weights summed;
+    ε is the mid-point between the last value included and the first one left
+    out, choosing the cut whose cumulative area is closest to the target.
+    Ties (plateaus) cannot be split: then the achieved fraction is off by the
+    plateau's area (see :attr:`ActivityResult.area_fraction`).
+
+    Parameters
+    ----------
+    signal, area_weights : (nθ, nφ) float
+    fraction : float in (0, 1)
+
+    Returns
+    -------
+    float
+    """
+    v = np.ravel(signal)
+    order = np.argsort(-v, kind="stable")
+    v_sorted = v[order]
+    cum = np.cumsum(np.ravel(area_weights)[order])
+    k = _closest_cut(cum, fraction * cum[-1])
+    return _epsilon_between(v_sorted, k)
+
+
+def _closest_cut(cum: NDArray[np.float64], target: float) -> int:
+    """Number k ≥ 1 of leading sorted points whose cumulative area is closest to target."""
+    k = int(np.searchsorted(cum, target))  # cum[k-1] < target <= cum[k]
+    k = min(max(k, 0), cum.size - 1)
+    below = cum[k - 1] if k > 0 else 0.0
+    return k + 1 if (cum[k] - target) < (target - below) else max(k, 1)
+
+
+def _epsilon_between(v_sorted: NDArray[np.float64], k: int) -> float:
+    """Threshold between the k-th and (k+1)-th largest values."""
+    if k >= v_sorted.size:
+        return float(v_sorted[-1] - 1.0)
+    return float(0.5 * (v_sorted[k - 1] + v_sorted[k]))
+
+
+def ap_axis(shape: SHShape) -> NDArray[np.float64]:
+    """(3,) unit vector of the long (a-p) axis of the L = 1 ellipsoid (any pose)."""
+    u, _, _ = np.linalg.svd(first_order_matrix(shape.coeffs))
+    return u[:, 0]
+
+
+def band_length(
+    active: NDArray[np.float64],
+    geometry: SurfaceGeometry,
+    axis: NDArray[np.float64],
+    *,
+    bin_width: float,
+    centre: NDArray[np.float64] | None = None,
+) -> float:
+    """a-p length ℓ (µm) of an active region, along its own midline.
+
+    The region is cut into slices ``bin_width`` thick across the a-p ``axis``;
+    ℓ is the length of the polyline through the area-weighted centroids of
+    consecutive non-empty slices. For a band along the ventral midline this is
+    the arc length of the midline over which the map is active (it follows
+    the surface's curvature towards the poles, unlike the projected extent).
+
+    Parameters
+    ----------
+    active : (nθ, nφ) float
+        Map values (weights; binary for a thresholded map).
+    geometry : SurfaceGeometry
+    axis : (3,) float
+        Unit a-p direction.
+    bin_width : float
+        Slice thickness (µm).
+    centre : (3,) float, optional
+        Origin of the a-p coordinate (default: surface centroid).
+
+    Returns
+    -------
+    float
+    """
+    w = (np.asarray(active, dtype=float) * geometry.area_weights).ravel()
+    keep = w > 0
+    if not keep.any():
+        return 0.0
+    p = geometry.position.reshape(-1, 3)[keep]
+    w = w[keep]
+    if centre is None:
+        centre = np.tensordot(geometry.area_weights, geometry.position, axes=([0, 1], [0, 1]))
+        centre = centre / geometry.area_weights.sum()
+    s = (p - centre) @ axis
+    idx = np.floor((s - s.min()) / bin_width).astype(int)
+    n_bins = idx.max() + 1
+    mass = np.bincount(idx, weights=w, minlength=n_bins)
+    sums = np.stack([np.bincount(idx, weights=w * p[:, i], minlength=n_bins) for i in range(3)])
+    filled = mass > 0
+    centroids = (sums[:, filled] / mass[filled]).T
+    bins = np.flatnonzero(filled)
+    steps = np.linalg.norm(np.diff(centroids, axis=0), axis=1)
+    adjacent = np.diff(bins) == 1  # a gap splits the region: do not bridge it
+    # half a slice at each end so a single slice has length bin_width, not 0
+    return float(steps[adjacent].sum() + bin_width)
+
+
+def _band_threshold(
+    signal: NDArray[np.float64],
+    geometry: SurfaceGeometry,
+    axis: NDArray[np.float64],
+    width: float,
+    bin_width: float,
+) -> float:
+    """ε such that the active region's mean width area/ℓ equals ``width`` (µm).
+
+    Bisection over the number of top-ranked grid points (area/ℓ grows with
+    the area); each step recomputes ℓ of the candidate region.
+    """
+    v = np.ravel(signal)
+    order = np.argsort(-v, kind="stable")
+    cum = np.cumsum(np.ravel(geometry.area_weights)[order])
+    shape2d = signal.shape
+
+    def mean_width(k: int) -> float:
+        active = np.zeros(v.size)
+        active[order[:k]] = 1.0
+        length = band_length(active.reshape(shape2d), geometry, axis, bin_width=bin_width)
+        return cum[k - 1] / length
+
+    lo, hi = 1, v.size
+    if mean_width(hi) <= width:
+        return _epsilon_between(v[order], hi)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if mean_width(mid) < width:
+            lo = mid
+        else:
+            hi = mid
+    return _epsilon_between(v[order], hi)
+
+
+# -- the map ------------------------------------------------------------------------------
+def activity_map(
+    shape: SHShape,
+    event: ActivityEvent,
+    *,
+    grid: SHGrid | None = None,
+    threshold: float | None = None,
+) -> ActivityResult:
+    """Build one event's activity map on ``shape``.
+
+    Parameters
+    ----------
+    shape : SHShape
+        Outline (µm) with the event's gene fields.
+    event : ActivityEvent
+    grid : SHGrid, optional
+        Quadrature grid (default ``shape.grid()``); pass the mechanics' grid to
+        get the exact map there.
+    threshold : float, optional
+        Use this ε instead of solving for the target area (e.g. to apply an ε
+        found on another grid).
+
+    Returns
+    -------
+    ActivityResult
+    """
+    grid = grid or shape.grid()
+    geometry = shape.geometry(grid)
+    weights = geometry.area_weights
+    total = float(weights.sum())
+    signal, used = event_signal(shape, event, grid, geometry)
+    axis = ap_axis(shape)
+    bin_width = event.nuclear_spacing
+
+    if event.kind == "gradient":
+        eps = float("nan")
+        values = normalise_values(signal) if event.rescale else signal
+    else:
+        if threshold is not None:
+            eps = float(threshold)
+        elif event.kind == "dorsal_band" and event.target_fraction is None:
+            width = event.band_cells * event.nuclear_spacing
+            eps = _band_threshold(signal, geometry, axis, width, bin_width)
+        else:
+            eps = threshold_for_area(signal, weights, event.fraction)
+        values = (signal > eps).astype(float)
+
+    area = float((values * weights).sum())
+    if area > 0:
+        centroid = np.tensordot(values * weights, geometry.position, axes=([0, 1], [0, 1])) / area
+    else:
+        centroid = np.full(3, np.nan)
+    length = band_length(values, geometry, axis, bin_width=bin_width)
+    coeffs = grid.analyze(values)
+    ncoef = shape.coeffs.shape[0]
+    if coeffs.shape[0] >= ncoef:  # store at the shape's Lmax
+        coeffs = coeffs[:ncoef]
+    else:
+        coeffs = np.concatenate([coeffs, np.zeros(ncoef - coeffs.shape[0])])
+    return ActivityResult(
+        event=event,
+        grid=grid,
+        values_grid=values,
+        coeffs=coeffs,
+        signal=signal,
+        threshold=eps,
+        area_fraction=area / total,
+        area=area,
+        total_area=total,
+        centroid=centroid,
+        band_length=length,
+        mean_width=area / length if length > 0 else 0.0,
+        genes=used,
+    )
+
+
+def apply_activity(
+    shape: SHShape, events: list[ActivityEvent] | tuple[ActivityEvent, ...], *, grid=None
+) -> tuple[SHShape, dict[str, ActivityResult]]:
+    """Build several events' maps and store them as fields ``activity_<name>``.
+
+    The returned shape also records each event and its numbers under
+    ``metadata["activity"][name]`` (JSON-friendly, for the sidecar).
+
+    Returns
+    -------
+    shape : SHShape
+        A copy with the new fields.
+    results : dict of str to ActivityResult
+    """
+    names = [e.name for e in events]
+    if len(set(names)) != len(names):
+        raise InputError(f"activity event names must be unique, got {names}")
+    results = {e.name: activity_map(shape, e, grid=grid) for e in events}
+    out = shape.with_fields({r.event.field_name: r.coeffs for r in results.values()})
+    meta = dict(out.metadata.get("activity", {}))
+    for name, r in results.items():
+        meta[name] = {"event": r.event.to_dict(), **r.summary()}
+    out.metadata["activity"] = meta
+    return out, results
