@@ -1,0 +1,594 @@
+"""From points or a mesh to an aligned SH embryo: surface → parameterise → fit → align.
+
+Plain functions over arrays; file handling lives in
+:mod:`spharm_mech.stages.reconstruct`. Defaults live once, in
+:class:`ReconstructConfig`, read by both the stage wrappers and the CLI.
+
+Fit (Supplementary Note 5)
+    x, y, z of the mesh vertices are fitted by weighted least squares at the
+    vertices' parameter angles (θ, φ), rows weighted by the one-third-triangle
+    vertex area so that denser mesh regions do not dominate
+    (:mod:`spharm_mech.fit.lsq`). Gene fields are first carried from the
+    points to the vertices (:mod:`spharm_mech.fit.fields`) and then fitted
+    with the same design matrix and factorisation.
+Align
+    :func:`spharm_mech.surface.align.canonical_alignment`, oriented by a
+    ventral gene (sna, else twi) and an anterior gene (Dfd) when present.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spharm_mech.conventions import LENGTH_UNIT
+from spharm_mech.errors import InputError
+from spharm_mech.fit.design import design_matrix_t, order_major_permutation
+from spharm_mech.fit.fields import DEFAULT_NEIGHBOURS, transfer_fields
+from spharm_mech.fit.lsq import (
+    DEFAULT_SMOOTHING,
+    fitted_values,
+    normal_equations,
+    solve_normal_equations,
+)
+from spharm_mech.io.points import PointCloud
+from spharm_mech.surface.shape import SHShape
+
+#: Genes tried, in order, to orient the d-v axis (ventral at −z) and the a-p axis (anterior −x).
+VENTRAL_GENES = ("sna", "twi")
+ANTERIOR_GENES = ("Dfd",)
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class ReconstructConfig:
+    """Parameters of ``from-points`` / ``from-mesh`` (the single source of defaults).
+
+    Attributes
+    ----------
+    lmax : int
+        SH degree of the fit.
+    smoothing : float
+        Tikhonov weight λ on ``[L(L+1)]² c²`` (dimensionless, see :mod:`.lsq`).
+    surface_method : {"rbf", "poisson"}
+        Surfacing method (:func:`spharm_mech.reconstruct.reconstruct_surface`).
+    target_triangles : int or None
+        Triangles of the surfaced mesh (and of the parameterised mesh).
+    spacing : float or None
+        Surfacing grid step, µm (None: bounding box / 200).
+    area_iterations, conformal_weight
+        Area relaxation of :func:`spharm_mech.parameterize.parameterize_sphere`.
+    field_neighbours : int
+        k of the Gaussian k-NN transfer of point values to vertices.
+    field_sigma : float or None
+        Its Gaussian width, µm (None: median nucleus spacing).
+    ventral_field, anterior_field : str, "auto" or None
+        Fields orienting the canonical pose; "auto" picks the first of
+        :data:`VENTRAL_GENES` / :data:`ANTERIOR_GENES` present, None uses the
+        shape-only rule.
+    align : bool
+        Put the fitted shape in the canonical pose.
+    max_hole_edges : int or None
+        ``from-mesh`` refuses to close a boundary loop longer than this.
+    min_points : int
+        Fewest points accepted by the readers.
+    """
+
+    lmax: int = 36
+    smoothing: float = DEFAULT_SMOOTHING
+    surface_method: str = "rbf"
+    target_triangles: int | None = 20000
+    spacing: float | None = None
+    area_iterations: int = 300
+    conformal_weight: float = 0.02
+    field_neighbours: int = DEFAULT_NEIGHBOURS
+    field_sigma: float | None = None
+    ventral_field: str | None = "auto"
+    anterior_field: str | None = "auto"
+    align: bool = True
+    max_hole_edges: int | None = 200
+    min_points: int = 100
+
+    def __post_init__(self) -> None:
+        if self.lmax < 1:
+            raise InputError(f"lmax must be >= 1, got {self.lmax}")
+        if not self.smoothing >= 0:
+            raise InputError(f"smoothing must be >= 0, got {self.smoothing}")
+        if self.field_neighbours < 1:
+            raise InputError(f"field_neighbours must be >= 1, got {self.field_neighbours}")
+
+
+@dataclass
+class ReconstructResult:
+    """Output of :func:`shape_from_points` / :func:`shape_from_mesh`.
+
+    Attributes
+    ----------
+    shape : SHShape
+        The fitted shape (canonical pose if ``config.align``); its metadata
+        holds the surfacing, parameterisation, fit and alignment reports.
+    verts : (V, 3) float
+        The parameterised mesh (surfaced or hole-filled input), input frame, µm.
+    faces : (F, 3) int
+    theta, phi : (V,) float
+        Parameter angles of the vertices (before alignment's reparameterisation).
+    transform : dict
+        ``rotation`` (3, 3) and ``translation`` (3,): ``x_shape = R x_input + t``
+        (identity if not aligned).
+    timings : dict of str to float
+        Wall time per stage, s.
+    """
+
+    shape: SHShape
+    verts: NDArray[np.float64]
+    faces: NDArray[np.int64]
+    theta: NDArray[np.float64]
+    phi: NDArray[np.float64]
+    transform: dict
+    timings: dict = field(default_factory=dict)
+
+    def to_shape_frame(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Map ``(N, 3)`` input-frame points into the shape's frame."""
+        return points @ self.transform["rotation"].T + self.transform["translation"]
+
+
+def vertex_areas(verts: NDArray[np.float64], faces: NDArray[np.int64]) -> NDArray[np.float64]:
+    """One third of the area of every incident triangle, ``(V,)`` µm²."""
+    v = verts[faces]
+    area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    return np.bincount(faces.ravel(), weights=np.repeat(area / 3.0, 3), minlength=len(verts))
+
+
+def fit_mesh(
+    verts: NDArray[np.float64],
+    faces: NDArray[np.int64],
+    theta: NDArray[np.float64],
+    phi: NDArray[np.float64],
+    *,
+    lmax: int = 36,
+    smoothing: float = DEFAULT_SMOOTHING,
+    fields: Mapping[str, NDArray[np.float64]] | None = None,
+) -> tuple[SHShape, dict]:
+    """Area-weighted least-squares SH fit of a parameterised mesh and its vertex fields.
+
+    Parameters
+    ----------
+    verts : (V, 3) float
+        Vertex positions, µm.
+    faces : (F, 3) int
+    theta, phi : (V,) float
+        Parameter angles of each vertex (radians).
+    lmax : int
+    smoothing : float
+        Tikhonov weight λ (:mod:`spharm_mech.fit.lsq`).
+    fields : mapping of str to (V,) float, optional
+        Per-vertex scalar fields fitted with the same design matrix.
+
+    Returns
+    -------
+    shape : SHShape
+        Coefficients of x, y, z (µm) and the fields; metadata ``fit``.
+    report : dict
+        ``lmax``, ``smoothing``, ``n_samples``, ``weighting``,
+        ``residual_rms_um`` (area-weighted RMS of |S(θ,φ) − v| at the vertices),
+        ``residual_max_um``, ``field_residual_rms`` per field.
+    """
+    verts = np.asarray(verts, dtype=float)
+    fields = dict(fields or {})
+    if (lmax + 1) ** 2 > len(verts):
+        raise InputError(
+            f"lmax={lmax} needs more than {(lmax + 1) ** 2} samples; the mesh has {len(verts)} "
+            "vertices (lower --lmax or refine the mesh)"
+        )
+    values = np.column_stack([verts, *fields.values()]) if fields else verts
+    weights = vertex_areas(verts, np.asarray(faces))
+    if np.any(weights <= 0):
+        raise InputError("mesh has vertices without area (unreferenced or degenerate)")
+    eq = normal_equations(lmax, theta, phi, values, weights, keep_design=True)
+    coeffs, rms = solve_normal_equations(eq, smoothing=smoothing)
+    names = list(fields)
+    shape = SHShape(coeffs[:, :3], {n: coeffs[:, 3 + i] for i, n in enumerate(names)})
+    residual = np.linalg.norm(fitted_values(eq, coeffs[:, :3]) - verts, axis=1)
+    del eq  # release the design matrix before the caller continues
+    report = {
+        "lmax": int(lmax),
+        "smoothing": float(smoothing),
+        "penalty": "smoothing * sum_LK [L(L+1)]^2 c_LK^2 (Tikhonov on the surface Laplacian)",
+        "n_samples": int(len(verts)),
+        "weighting": "one-third-triangle vertex area",
+        "solver": "normal equations, Jacobi-preconditioned CG",
+        "residual_rms_um": float(np.sqrt(np.sum(rms[:3] ** 2))),
+        "residual_max_um": float(residual.max()),
+        "residual_p95_um": float(np.percentile(residual, 95)),
+        "field_residual_rms": {n: float(rms[3 + i]) for i, n in enumerate(names)},
+    }
+    shape.metadata["fit"] = report
+    return shape, report
+
+
+def resolve_field(names: list[str], requested: str | None, candidates: tuple[str, ...], role: str):
+    """Pick the alignment field: an explicit name (must exist), "auto", or None.
+
+    "auto" matches the candidates exactly, then case-insensitively, then
+    ignoring a cohort suffix (``sna__6``). Returns the field name or None.
+    """
+    if requested is None:
+        return None
+    if requested != "auto":
+        if requested not in names:
+            raise InputError(f"no field {requested!r} to orient the {role} axis; fields: {names}")
+        return requested
+    for match in (
+        lambda n, c: n == c,
+        lambda n, c: n.lower() == c.lower(),
+        lambda n, c: n.split("__")[0].lower() == c.lower(),
+    ):
+        for cand in candidates:
+            hits = [n for n in names if match(n, cand)]
+            if hits:
+                return hits[0]
+    return None
+
+
+def rotate_fields(
+    fields: Mapping[str, NDArray[np.float64]], rotation: NDArray[np.float64], lmax: int
+) -> dict[str, NDArray[np.float64]]:
+    """Reparameterise scalar fields: new value at u′ = old value at ``rotation @ u′``.
+
+    The same exact resample-and-project as
+    :func:`spharm_mech.surface.align.rotate_parameters` (a rotation keeps each
+    degree's subspace), but the resampling uses one dense design matrix for
+    all fields at once: ~20× faster for the 84 BDTNP genes.
+    """
+    from spharm_mech.sh.transform import SHGrid
+    from spharm_mech.surface.triangulate import angles_to_unit_vectors, unit_vectors_to_angles
+
+    names = list(fields)
+    if not names:
+        return {}
+    grid = SHGrid(lmax, n_theta=lmax + 1, n_phi=2 * lmax + 2)
+    theta, phi = grid.mesh()
+    u_new = angles_to_unit_vectors(theta.ravel(), phi.ravel())
+    t_old, p_old = unit_vectors_to_angles(u_new @ np.asarray(rotation).T)
+    stacked = np.column_stack([fields[n] for n in names])
+    values = design_matrix_t(lmax, t_old, p_old).T @ stacked[order_major_permutation(lmax)]
+    coeffs = grid.analyze(values.reshape(grid.n_theta, grid.n_phi, -1))
+    return {n: coeffs[:, i] for i, n in enumerate(names)}
+
+
+def align_shape(
+    shape: SHShape, *, ventral_field: str | None = "auto", anterior_field: str | None = "auto"
+) -> tuple[SHShape, dict]:
+    """Canonical pose with field-based orientation; returns (shape, transform).
+
+    ``transform`` maps the input frame to the canonical one
+    (``x′ = rotation @ x + translation``), holds the ``parameter_rotation``
+    and names the fields used. Only the outline and the orienting fields go
+    through :func:`~spharm_mech.surface.align.canonical_alignment`; the other
+    fields get the same parameter rotation via :func:`rotate_fields` (object
+    motions do not change scalar fields).
+    """
+    from spharm_mech.surface.align import canonical_alignment
+
+    ventral = resolve_field(shape.field_names, ventral_field, VENTRAL_GENES, "dorsal-ventral")
+    anterior = resolve_field(
+        shape.field_names, anterior_field, ANTERIOR_GENES, "anterior-posterior"
+    )
+    used = [n for n in dict.fromkeys((ventral, anterior)) if n is not None]
+    light = SHShape(shape.coeffs, {n: shape.fields[n] for n in used}, dict(shape.metadata))
+    aligned, transform = canonical_alignment(light, ventral_field=ventral, anterior_field=anterior)
+    fields = rotate_fields(shape.fields, transform["parameter_rotation"], shape.lmax)
+    aligned = SHShape(aligned.coeffs, fields, aligned.metadata)
+    transform = dict(transform)
+    transform["ventral_field"] = ventral
+    transform["anterior_field"] = anterior
+    return aligned, transform
+
+
+def outline_mesh(shape: SHShape, level: int = 5) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Outward triangulation ``(verts, faces)`` of a shape's outline (fields skipped)."""
+    tri = SHShape(shape.coeffs).triangulate(level)
+    return tri.verts, tri.faces
+
+
+def _distance_stats(d: NDArray[np.float64]) -> dict:
+    return {
+        "median_um": float(np.median(d)),
+        "mean_um": float(d.mean()),
+        "p95_um": float(np.percentile(d, 95)),
+        "max_um": float(d.max()),
+    }
+
+
+def _finish(
+    shape: SHShape,
+    config: ReconstructConfig,
+    timings: dict,
+    say: Progress,
+    *,
+    points: NDArray[np.float64] | None,
+    verts: NDArray[np.float64],
+) -> tuple[SHShape, dict]:
+    """Distances, SH-mesh checks and alignment, shared by both entry points."""
+    from spharm_mech.reconstruct.mesh import check_genus0
+    from spharm_mech.surface.registration import distances_to_mesh
+
+    t = time.perf_counter()
+    fine_v, fine_f = outline_mesh(shape, 5)
+    report = shape.metadata["fit"]
+    report["mesh_vertex_distance"] = _distance_stats(distances_to_mesh(verts, fine_v, fine_f)[0])
+    if points is not None:
+        report["point_distance"] = _distance_stats(distances_to_mesh(points, fine_v, fine_f)[0])
+    # the SH surface is a sphere by construction; what can fail is a fold or self-intersection
+    coarse_v, coarse_f = outline_mesh(shape, 4)
+    rep = check_genus0(coarse_v, coarse_f, raise_on_fail=False, name="fitted SH surface")
+    report["sh_surface_checks"] = {
+        k: rep[k] for k in ("n_vertices", "n_faces", "euler", "checks", "ok") if k in rep
+    }
+    timings["fit_report"] = time.perf_counter() - t
+    fit = shape.metadata["fit"]
+    line = f"fit     {timings['fit']:6.2f} s  L={config.lmax}, RMS residual "
+    line += f"{fit['residual_rms_um']:.2f} um at {fit['n_samples']} vertices"
+    if points is not None:
+        pd_ = fit["point_distance"]
+        line += f"; points -> surface median {pd_['median_um']:.2f} um, p95 {pd_['p95_um']:.2f} um"
+    say(line)
+    transform = {"rotation": np.eye(3), "translation": np.zeros(3)}
+    if config.align:
+        t = time.perf_counter()
+        metadata = dict(shape.metadata)
+        shape, transform = align_shape(
+            shape, ventral_field=config.ventral_field, anterior_field=config.anterior_field
+        )
+        shape.metadata = {**metadata, **shape.metadata}
+        timings["align"] = time.perf_counter() - t
+        say(
+            f"align   {timings['align']:6.2f} s  ventral field {transform['ventral_field']}, "
+            f"anterior field {transform['anterior_field']}"
+        )
+        shape.metadata["alignment"] = {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in transform.items()
+        }
+    timings["total"] = float(sum(v for k, v in timings.items() if k != "total"))
+    shape.metadata["timings_s"] = dict(timings)
+    shape.metadata["config"] = asdict(config)
+    shape.metadata.setdefault("units", {"length": LENGTH_UNIT})
+    return shape, transform
+
+
+def _quiet(_: str) -> None:
+    pass
+
+
+def _parameterize(verts, faces, config: ReconstructConfig, timings: dict, say: Progress):
+    from spharm_mech.parameterize import parameterize_sphere
+
+    t = time.perf_counter()
+    smap = parameterize_sphere(
+        verts,
+        faces,
+        area_iterations=config.area_iterations,
+        conformal_weight=config.conformal_weight,
+    )
+    timings["parameterize"] = time.perf_counter() - t
+    q = smap.quality
+    if q["flipped_triangles"] != 0:
+        raise InputError(
+            f"parameterisation has {q['flipped_triangles']} flipped triangles (must be 0)"
+        )
+    say(
+        f"param   {timings['parameterize']:6.2f} s  flipped {q['flipped_triangles']}, "
+        f"|log area ratio| p95 {q['area_log_ratio_abs_p95']:.3f}, "
+        f"conformal distortion p95 {q['conformal_distortion_p95']:.2f}"
+    )
+    return smap
+
+
+def shape_from_points(
+    points: PointCloud,
+    config: ReconstructConfig | None = None,
+    *,
+    progress: Progress | None = None,
+) -> ReconstructResult:
+    """Points (+ gene values) → surfaced mesh → sphere map → SH fit → canonical pose.
+
+    Parameters
+    ----------
+    points : PointCloud
+        Nuclei centres (µm) and optional per-point gene values.
+    config : ReconstructConfig, optional
+    progress : callable, optional
+        Receives one line per finished stage (with its wall time).
+
+    Returns
+    -------
+    ReconstructResult
+        ``shape.metadata`` holds ``surface`` (method, parameters, mesh checks,
+        timings), ``parameterization`` (quality), ``field_transfer``, ``fit``
+        (residuals, point distances), ``alignment`` and ``timings_s``.
+    """
+    from spharm_mech.reconstruct import reconstruct_surface
+
+    config = config or ReconstructConfig()
+    say = progress or _quiet
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    surf = reconstruct_surface(
+        points,
+        method=config.surface_method,
+        spacing=config.spacing,
+        target_triangles=config.target_triangles,
+    )
+    timings["surface"] = time.perf_counter() - t
+    chk = surf.checks
+    say(
+        f"surface {timings['surface']:6.2f} s  {config.surface_method}, {len(points)} points -> "
+        f"{len(surf.verts)} vertices, {len(surf.faces)} triangles, Euler {chk.get('euler')}, "
+        f"area {chk.get('area', float('nan')):.6g} um^2, volume {chk.get('volume', 0):.6g} um^3"
+    )
+    smap = _parameterize(surf.verts, surf.faces, config, timings, say)
+
+    t = time.perf_counter()
+    vertex_fields, transfer = transfer_fields(
+        points.xyz,
+        points.genes,
+        surf.verts,
+        k=config.field_neighbours,
+        sigma=config.field_sigma,
+    )
+    shape, _ = fit_mesh(
+        surf.verts,
+        surf.faces,
+        smap.theta,
+        smap.phi,
+        lmax=config.lmax,
+        smoothing=config.smoothing,
+        fields=vertex_fields,
+    )
+    timings["fit"] = time.perf_counter() - t
+    shape.metadata.update(
+        {
+            "provenance": {"stage": "from-points", "input": points.source, "n_points": len(points)},
+            "surface": {
+                "params": surf.params,
+                "checks": surf.checks,
+                "timings_s": surf.timings,
+            },
+            "parameterization": smap.quality,
+            "field_transfer": transfer if points.genes else None,
+        }
+    )
+    shape, transform = _finish(shape, config, timings, say, points=points.xyz, verts=surf.verts)
+    return ReconstructResult(
+        shape, surf.verts, surf.faces, smap.theta, smap.phi, transform, timings
+    )
+
+
+def prepare_mesh(
+    verts: NDArray[np.float64],
+    faces: NDArray[np.int64],
+    *,
+    max_hole_edges: int | None = 200,
+    name: str = "mesh",
+) -> tuple[NDArray[np.float64], NDArray[np.int64], dict]:
+    """Close holes, orient outward and check that a mesh is a genus-0 sphere.
+
+    Returns
+    -------
+    verts, faces
+        Hole-filled, outward mesh.
+    report : dict
+        ``n_holes`` closed, ``hole_edges`` per loop and the
+        :func:`~spharm_mech.reconstruct.check_genus0` report.
+
+    Raises
+    ------
+    MeshCheckError
+        (an :class:`InputError`) naming the failed check.
+    """
+    from spharm_mech.reconstruct import check_genus0, close_holes, orient_outward
+    from spharm_mech.reconstruct.mesh import boundary_loops
+
+    loops = boundary_loops(np.asarray(faces))
+    verts, faces = close_holes(verts, faces, max_loop=max_hole_edges)
+    faces = orient_outward(verts, faces)
+    checks = check_genus0(verts, faces, name=name)
+    return (
+        verts,
+        faces,
+        {
+            "n_holes_closed": len(loops),
+            "hole_edges": [int(len(lp)) for lp in loops],
+            "checks": checks,
+        },
+    )
+
+
+def shape_from_mesh(
+    verts: NDArray[np.float64],
+    faces: NDArray[np.int64],
+    config: ReconstructConfig | None = None,
+    *,
+    fields: Mapping[str, NDArray[np.float64]] | None = None,
+    name: str = "mesh",
+    progress: Progress | None = None,
+) -> ReconstructResult:
+    """Mesh → hole fill / genus-0 check → sphere map → SH fit → canonical pose.
+
+    Parameters
+    ----------
+    verts : (V, 3) float
+        Vertex positions, µm.
+    faces : (F, 3) int
+    config : ReconstructConfig, optional
+    fields : mapping of str to (V,) float, optional
+        Per-vertex fields of the input mesh (kept on the original vertices;
+        fill vertices get the Gaussian k-NN average of their neighbours).
+    name : str
+        Name used in error messages (e.g. the file).
+    progress : callable, optional
+    """
+    config = config or ReconstructConfig()
+    say = progress or _quiet
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    n_in = len(verts)
+    verts, faces, prep = prepare_mesh(
+        np.asarray(verts, float), np.asarray(faces), max_hole_edges=config.max_hole_edges, name=name
+    )
+    timings["prepare"] = time.perf_counter() - t
+    say(
+        f"mesh    {timings['prepare']:6.2f} s  closed {prep['n_holes_closed']} holes "
+        f"({sum(prep['hole_edges'])} boundary edges), {len(verts)} vertices, {len(faces)} "
+        f"triangles, Euler {prep['checks']['euler']}, area {prep['checks']['area']:.6g} um^2, "
+        f"volume {prep['checks']['volume']:.6g} um^3"
+    )
+    smap = _parameterize(verts, faces, config, timings, say)
+    t = time.perf_counter()
+    vertex_fields = {}
+    if fields:
+        filled, _ = transfer_fields(verts[:n_in], fields, verts[n_in:], k=config.field_neighbours)
+        vertex_fields = {
+            k: np.concatenate([np.asarray(v, float), filled[k]]) for k, v in fields.items()
+        }
+    shape, _ = fit_mesh(
+        verts,
+        faces,
+        smap.theta,
+        smap.phi,
+        lmax=config.lmax,
+        smoothing=config.smoothing,
+        fields=vertex_fields,
+    )
+    timings["fit"] = time.perf_counter() - t
+    shape.metadata.update(
+        {
+            "provenance": {"stage": "from-mesh", "input": name},
+            "mesh": prep,
+            "parameterization": smap.quality,
+        }
+    )
+    shape, transform = _finish(shape, config, timings, say, points=None, verts=verts)
+    return ReconstructResult(shape, verts, faces, smap.theta, smap.phi, transform, timings)
+
+
+__all__ = [
+    "ANTERIOR_GENES",
+    "VENTRAL_GENES",
+    "ReconstructConfig",
+    "ReconstructResult",
+    "align_shape",
+    "fit_mesh",
+    "prepare_mesh",
+    "outline_mesh",
+    "resolve_field",
+    "rotate_fields",
+    "shape_from_mesh",
+    "shape_from_points",
+    "vertex_areas",
+]
