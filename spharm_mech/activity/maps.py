@@ -5,7 +5,8 @@ An *activity map* ``a(θ, φ) ∈ [0, 1]`` marks where tissue tries to bend
 built from gene fields of the shape in four steps:
 
 1. **Normalise** each gene's grid values to [0, 1] over the surface
-   (:func:`normalise_values`): min–max, or area-weighted percentiles for
+   (:func:`normalise_values`): min–max (the SH field's true extremes over
+   the sphere, :func:`sh_field_range`), or area-weighted percentiles for
    robustness against SH ringing/outliers. Because the bounds are taken over
    the surface (with area weights for percentiles), not as an L2 norm over
    grid points as in the original, the result does not change with the grid.
@@ -33,9 +34,11 @@ Kinds of event (:class:`ActivityEvent`):
 ``"dorsal_band"``
     ``Ī_dl^α exp(−γ_h Ī_hkb) > ε`` with ε giving a band ``band_cells`` cells
     wide: the active area equals ``band_cells × nuclear_spacing × ℓ`` where ℓ
-    is the band's a-p length (:func:`band_length`), solved self-consistently
-    (ℓ depends on ε). Equivalently the band's mean width, area / ℓ, equals
-    ``band_cells × nuclear_spacing``.
+    is the band's a-p length along its midline (:func:`band_length`), solved
+    self-consistently (ℓ depends on ε): the band's mean width, area / ℓ,
+    equals ``band_cells × nuclear_spacing``. Of several ε with that mean
+    width (a small round blob at the top of the signal can have it too) the
+    one giving the largest region is taken.
 ``"gradient"``
     The continuous signal itself (no threshold), min–max rescaled to [0, 1]
     unless ``rescale=False``: a morphogen-gradient activity.
@@ -54,7 +57,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.errors import InputError
-from spharm_mech.sh.transform import SHGrid
+from spharm_mech.sh.transform import SHGrid, evaluate
 from spharm_mech.surface.align import first_order_matrix
 from spharm_mech.surface.geometry import SurfaceGeometry
 from spharm_mech.surface.shape import SHShape
@@ -139,6 +142,14 @@ class ActivityEvent:
         (0, 100) is plain min–max.
     rescale : bool
         ``"gradient"`` only: min–max rescale the signal to [0, 1].
+    edge : {"cell", "sharp"}
+        Thresholded kinds: ``"sharp"`` gives a pure 0/1 map on the grid nodes;
+        ``"cell"`` (default) gives each node the fraction of its quadrature
+        cell above ε (linear interpolation of the signal across the cell), so
+        only boundary nodes are fractional. The cell map's area converges at
+        second order with the grid; a 0/1 node map has an O(grid step) error
+        along the boundary (~1 % at the default grid), so ε and the forcing
+        would depend on the grid.
     """
 
     name: str
@@ -153,6 +164,7 @@ class ActivityEvent:
     stiffness_ratio: float = 20.0
     percentiles: tuple[float, float] = (0.0, 100.0)
     rescale: bool = True
+    edge: str = "cell"
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -174,6 +186,8 @@ class ActivityEvent:
                 f"activity event {self.name!r}: target_fraction must be in (0, 1), "
                 f"got {self.target_fraction}"
             )
+        if self.edge not in ("cell", "sharp"):
+            raise InputError(f"activity event {self.name!r}: edge must be 'cell' or 'sharp'")
         if self.band_cells <= 0 or self.nuclear_spacing <= 0:
             raise InputError(f"activity event {self.name!r}: band_cells and spacing must be > 0")
 
@@ -202,7 +216,9 @@ class ActivityEvent:
         known = set(cls.__dataclass_fields__)
         unknown = set(data) - known
         if unknown:
-            raise InputError(f"activity event: unknown keys {sorted(unknown)}; known {sorted(known)}")
+            raise InputError(
+                f"activity event: unknown keys {sorted(unknown)}; known {sorted(known)}"
+            )
         return cls(**dict(data))
 
 
@@ -342,11 +358,60 @@ def weighted_percentile(
     return np.interp(np.asarray(q, dtype=float) / 100.0, cdf, v)
 
 
+def sh_field_range(
+    coeffs: NDArray[np.float64],
+    grid: SHGrid,
+    values: NDArray[np.float64] | None = None,
+    *,
+    levels: int = 4,
+) -> tuple[float, float]:
+    """Minimum and maximum of an SH field over the whole sphere (not just grid nodes).
+
+    Each extreme grid node is refined by zooming: the series is evaluated on
+    an 11 × 11 (θ, φ) patch spanning ± one grid step around the best point,
+    then on a patch 5× smaller around the new best, ``levels`` times. So the
+    bounds do not depend on where the grid puts its nodes (a grid maximum
+    can sit ~1e-3 of the range below the true one).
+
+    Parameters
+    ----------
+    coeffs : (ncoef,) float
+    grid : SHGrid
+    values : (nθ, nφ) float, optional
+        ``grid.synthesize(coeffs)`` if already computed.
+    levels : int
+        Zoom levels (final resolution ≈ grid step / (5 · 5^levels)).
+
+    Returns
+    -------
+    (float, float)
+    """
+    coeffs = np.asarray(coeffs, dtype=float)
+    values = grid.synthesize(coeffs) if values is None else values
+    offsets = np.linspace(-1.0, 1.0, 11)
+    out = []
+    for sign, pick in ((-1.0, np.argmin), (1.0, np.argmax)):
+        j, k = np.unravel_index(pick(values), values.shape)
+        theta, phi, best = grid.theta[j], grid.phi[k], float(values[j, k])
+        half_t, half_p = float(np.max(np.diff(grid.theta))), grid.dphi
+        for _ in range(levels):
+            t, p = np.meshgrid(theta + half_t * offsets, phi + half_p * offsets, indexing="ij")
+            t = np.clip(t, 1e-9, np.pi - 1e-9).ravel()
+            f = evaluate(coeffs, t, p.ravel())
+            i = int(np.argmax(sign * f))
+            if sign * f[i] > sign * best:
+                theta, phi, best = t[i], p.ravel()[i], float(f[i])
+            half_t, half_p = half_t / 5.0, half_p / 5.0
+        out.append(best)
+    return out[0], out[1]
+
+
 def normalise_values(
     values: NDArray[np.float64],
     weights: NDArray[np.float64] | None = None,
     *,
     percentiles: tuple[float, float] = (0.0, 100.0),
+    bounds: tuple[float, float] | None = None,
 ) -> NDArray[np.float64]:
     """Map grid values to [0, 1] over the surface.
 
@@ -360,6 +425,9 @@ def normalise_values(
     percentiles : (float, float)
         Values at these area percentiles map to 0 and 1; outside is clipped.
         (0, 100) is min–max.
+    bounds : (float, float), optional
+        Use these as the values mapped to 0 and 1 (e.g. the exact range of
+        an SH field from :func:`sh_field_range`) instead of computing them.
 
     Returns
     -------
@@ -367,7 +435,9 @@ def normalise_values(
     """
     values = np.asarray(values, dtype=float)
     lo_q, hi_q = percentiles
-    if (lo_q, hi_q) == (0.0, 100.0):
+    if bounds is not None:
+        lo, hi = bounds
+    elif (lo_q, hi_q) == (0.0, 100.0):
         lo, hi = values.min(), values.max()
     else:
         if weights is None:
@@ -406,10 +476,14 @@ def event_signal(
         names["__repressor__"] = find_gene_field(shape, event.repressor)
     fields = np.stack([_coeffs_for(shape.fields[n], grid) for n in names.values()], axis=-1)
     raw = grid.synthesize(fields)  # (nθ, nφ, F): all genes in one transform
-    norm = {
-        key: normalise_values(raw[..., i], geometry.area_weights, percentiles=event.percentiles)
-        for i, key in enumerate(names)
-    }
+    minmax = event.percentiles == (0.0, 100.0)
+    norm = {}
+    for i, key in enumerate(names):
+        # min–max: the series' true extremes over the sphere, so no grid dependence
+        bounds = sh_field_range(fields[:, i], grid, raw[..., i]) if minmax else None
+        norm[key] = normalise_values(
+            raw[..., i], geometry.area_weights, percentiles=event.percentiles, bounds=bounds
+        )
     signal = np.ones(raw.shape[:2])
     for gene, exponent in genes.items():
         signal = signal * _power(norm[gene], exponent)
@@ -428,21 +502,57 @@ def _coeffs_for(coeffs: NDArray[np.float64], grid: SHGrid) -> NDArray[np.float64
 
 
 # -- thresholds -------------------------------------------------------------------------
-def threshold_for_area(
-    signal: NDArray[np.float64], area_weights: NDArray[np.float64], fraction: float
-) -> float:
-    """ε such that ``∮_{signal > ε} dA = fraction · ∮ dA``.
+def edge_widths(signal: NDArray[np.float64], grid: SHGrid) -> NDArray[np.float64]:
+    """(nθ, nφ) range of ``signal`` across each node's quadrature cell.
 
-    Grid values are sorted in decreasing order and their area weights summed;
-    ε is the mid-point between the last value included and the first one left
-    out, choosing the cut whose cumulative area is closest to the target.
-    Ties (plateaus) cannot be split: then the achieved fraction is off by the
-    plateau's area (see :attr:`ActivityResult.area_fraction`).
+    ``|∂S/∂θ| Δθ_j + |∂S/∂φ| Δφ`` with centred differences (periodic in φ)
+    and Δθ_j the node's θ cell width: the span of a locally linear signal
+    over the cell, used by :func:`indicator` to antialias the threshold.
+    """
+    dtheta = np.gradient(grid.theta)
+    ds_t = np.gradient(signal, grid.theta, axis=0)
+    ds_p = (np.roll(signal, -1, axis=1) - np.roll(signal, 1, axis=1)) / (2.0 * grid.dphi)
+    return np.abs(ds_t) * dtheta[:, None] + np.abs(ds_p) * grid.dphi
+
+
+def indicator(
+    signal: NDArray[np.float64], eps: float, widths: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """Map of ``signal > eps``: 0/1, or each cell's covered fraction given ``widths``.
+
+    With ``widths`` (:func:`edge_widths`) a node whose cell the level ε crosses
+    gets ``clip(1/2 + (S − ε)/width, 0, 1)``, the exact covered fraction for a
+    signal linear across the cell in one direction.
+    """
+    if widths is None:
+        return (signal > eps).astype(float)
+    ramp = (signal - eps) / np.maximum(widths, 1e-300)
+    return np.where(widths > 0, np.clip(0.5 + ramp, 0.0, 1.0), (signal > eps).astype(float))
+
+
+def threshold_for_area(
+    signal: NDArray[np.float64],
+    area_weights: NDArray[np.float64],
+    fraction: float,
+    *,
+    widths: NDArray[np.float64] | None = None,
+) -> float:
+    """ε such that ``∮ [signal > ε] dA = fraction · ∮ dA``.
+
+    Sharp maps (``widths`` None): grid values are sorted in decreasing order
+    and their area weights summed; ε is the mid-point between the last value
+    included and the first one left out, choosing the cut whose cumulative
+    area is closest to the target. Ties (plateaus) cannot be split: then the
+    achieved fraction is off by the plateau's area (see
+    :attr:`ActivityResult.area_fraction`). Cell maps: the area is continuous
+    and monotone in ε, which is bisected to 1e-12 of the signal range.
 
     Parameters
     ----------
     signal, area_weights : (nθ, nφ) float
     fraction : float in (0, 1)
+    widths : (nθ, nφ) float, optional
+        Cell spans of the signal (:func:`edge_widths`) for antialiased maps.
 
     Returns
     -------
@@ -450,10 +560,31 @@ def threshold_for_area(
     """
     v = np.ravel(signal)
     order = np.argsort(-v, kind="stable")
-    v_sorted = v[order]
     cum = np.cumsum(np.ravel(area_weights)[order])
     k = _closest_cut(cum, fraction * cum[-1])
-    return _epsilon_between(v_sorted, k)
+    eps = _epsilon_between(v[order], k)
+    if widths is None:
+        return eps
+    target = fraction * cum[-1]
+    return _bisect(
+        lambda e: (indicator(signal, e, widths) * area_weights).sum() - target,
+        float(v.min()) - 1.0,
+        float(v.max()),
+        np.ptp(v),
+    )
+
+
+def _bisect(f, lo: float, hi: float, scale: float, tol: float = 1e-12) -> float:
+    """Root of a non-increasing ``f`` on [lo, hi] with ``f(lo) ≥ 0 ≥ f(hi)``."""
+    for _ in range(200):
+        if hi - lo <= tol * max(scale, 1e-300):
+            break
+        mid = 0.5 * (lo + hi)
+        if f(mid) > 0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def _closest_cut(cum: NDArray[np.float64], target: float) -> int:
@@ -477,21 +608,36 @@ def ap_axis(shape: SHShape) -> NDArray[np.float64]:
     return u[:, 0]
 
 
+def ap_grid_step(geometry: SurfaceGeometry, axis: NDArray[np.float64]) -> float:
+    """Median a-p distance (µm) between neighbouring grid nodes, along ``axis``.
+
+    The larger of the θ and φ neighbour steps projected on the axis, so an
+    a-p slice at least this thick always contains grid nodes.
+    """
+    grid = geometry.grid
+    dtheta = np.gradient(grid.theta)[:, None]
+    step_t = np.abs(geometry.s_theta @ axis) * dtheta
+    step_p = np.abs(geometry.s_phi @ axis) * grid.dphi
+    return float(np.median(np.maximum(step_t, step_p)))
+
+
 def band_length(
     active: NDArray[np.float64],
     geometry: SurfaceGeometry,
     axis: NDArray[np.float64],
     *,
-    bin_width: float,
-    centre: NDArray[np.float64] | None = None,
+    bin_width: float | None = None,
 ) -> float:
     """a-p length ℓ (µm) of an active region, along its own midline.
 
     The region is cut into slices ``bin_width`` thick across the a-p ``axis``;
     ℓ is the length of the polyline through the area-weighted centroids of
-    consecutive non-empty slices. For a band along the ventral midline this is
-    the arc length of the midline over which the map is active (it follows
-    the surface's curvature towards the poles, unlike the projected extent).
+    consecutive non-empty slices, plus one slice width per connected run of
+    slices (the centroids of the end slices sit half a slice inside the
+    ends). For a band along the ventral midline this is the arc length of the
+    midline over which the map is active; it follows the surface's curvature
+    towards the poles, unlike the projected a-p extent. A run of more than
+    one empty slice splits the region (the gap is not counted).
 
     Parameters
     ----------
@@ -500,25 +646,24 @@ def band_length(
     geometry : SurfaceGeometry
     axis : (3,) float
         Unit a-p direction.
-    bin_width : float
-        Slice thickness (µm).
-    centre : (3,) float, optional
-        Origin of the a-p coordinate (default: surface centroid).
+    bin_width : float, optional
+        Slice thickness (µm); at least twice the grid's a-p step
+        (:func:`ap_grid_step`), which is also the default, so that slices
+        are never empty for lack of grid nodes.
 
     Returns
     -------
     float
     """
+    resolution = 2.0 * ap_grid_step(geometry, axis)
+    bin_width = resolution if bin_width is None else max(bin_width, resolution)
     w = (np.asarray(active, dtype=float) * geometry.area_weights).ravel()
     keep = w > 0
     if not keep.any():
         return 0.0
     p = geometry.position.reshape(-1, 3)[keep]
     w = w[keep]
-    if centre is None:
-        centre = np.tensordot(geometry.area_weights, geometry.position, axes=([0, 1], [0, 1]))
-        centre = centre / geometry.area_weights.sum()
-    s = (p - centre) @ axis
+    s = p @ axis
     idx = np.floor((s - s.min()) / bin_width).astype(int)
     n_bins = idx.max() + 1
     mass = np.bincount(idx, weights=w, minlength=n_bins)
@@ -527,9 +672,13 @@ def band_length(
     centroids = (sums[:, filled] / mass[filled]).T
     bins = np.flatnonzero(filled)
     steps = np.linalg.norm(np.diff(centroids, axis=0), axis=1)
-    adjacent = np.diff(bins) == 1  # a gap splits the region: do not bridge it
-    # half a slice at each end so a single slice has length bin_width, not 0
-    return float(steps[adjacent].sum() + bin_width)
+    joined = np.diff(bins) <= 2  # bridge single empty slices, split at longer gaps
+    n_runs = 1 + int((~joined).sum())
+    return float(steps[joined].sum() + n_runs * bin_width)
+
+
+#: Area fractions scanned when solving for a band's width (see :func:`_band_threshold`).
+_BAND_SCAN = np.geomspace(1e-3, 0.6, 160)
 
 
 def _band_threshold(
@@ -537,34 +686,45 @@ def _band_threshold(
     geometry: SurfaceGeometry,
     axis: NDArray[np.float64],
     width: float,
-    bin_width: float,
+    widths: NDArray[np.float64] | None,
 ) -> float:
-    """ε such that the active region's mean width area/ℓ equals ``width`` (µm).
+    """ε giving the *largest* region whose mean width area/ℓ is ``width`` (µm).
 
-    Bisection over the number of top-ranked grid points (area/ℓ grows with
-    the area); each step recomputes ℓ of the candidate region.
+    The mean width is not monotonic in ε: the first points above a high ε
+    form a round blob (width ≈ length) before the band lengthens along the
+    a-p ridge. So the thresholds giving the area fractions :data:`_BAND_SCAN`
+    are scanned from small to large area, the last one with mean width ≤
+    ``width`` is kept, and the crossing to the next one is bisected in ε.
     """
     v = np.ravel(signal)
-    order = np.argsort(-v, kind="stable")
-    cum = np.cumsum(np.ravel(geometry.area_weights)[order])
-    shape2d = signal.shape
+    v_sorted = -np.sort(-v)
+    cum = np.cumsum(np.ravel(geometry.area_weights)[np.argsort(-v, kind="stable")])
+    weights = geometry.area_weights
 
-    def mean_width(k: int) -> float:
-        active = np.zeros(v.size)
-        active[order[:k]] = 1.0
-        length = band_length(active.reshape(shape2d), geometry, axis, bin_width=bin_width)
-        return cum[k - 1] / length
+    def mean_width(eps: float) -> float:
+        active = indicator(signal, eps, widths)
+        length = band_length(active, geometry, axis)
+        return (active * weights).sum() / length if length > 0 else 0.0
 
-    lo, hi = 1, v.size
-    if mean_width(hi) <= width:
-        return _epsilon_between(v[order], hi)
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if mean_width(mid) < width:
-            lo = mid
-        else:
+    ks = np.unique(np.clip(np.searchsorted(cum, _BAND_SCAN * cum[-1]) + 1, 1, v.size - 1))
+    eps_scan = np.array([_epsilon_between(v_sorted, int(k)) for k in ks])  # decreasing
+    widths_scan = np.array([mean_width(e) for e in eps_scan])  # ~160 cheap O(N) evaluations
+    below = np.flatnonzero(widths_scan <= width)
+    if below.size == 0:
+        return float(eps_scan[0])
+    i = below[-1]
+    if i == ks.size - 1:
+        return float(eps_scan[-1])
+    hi, lo = float(eps_scan[i]), float(eps_scan[i + 1])  # W(hi) <= width < W(lo)
+    for _ in range(60):  # bisection in ε between the bracketing scan points
+        mid = 0.5 * (lo + hi)
+        if mean_width(mid) <= width:
             hi = mid
-    return _epsilon_between(v[order], hi)
+        else:
+            lo = mid
+        if hi - lo <= 1e-10 * max(np.ptp(v), 1e-300):
+            break
+    return hi
 
 
 # -- the map ------------------------------------------------------------------------------
@@ -599,27 +759,27 @@ def activity_map(
     total = float(weights.sum())
     signal, used = event_signal(shape, event, grid, geometry)
     axis = ap_axis(shape)
-    bin_width = event.nuclear_spacing
 
     if event.kind == "gradient":
         eps = float("nan")
         values = normalise_values(signal) if event.rescale else signal
     else:
+        widths = edge_widths(signal, grid) if event.edge == "cell" else None
         if threshold is not None:
             eps = float(threshold)
         elif event.kind == "dorsal_band" and event.target_fraction is None:
             width = event.band_cells * event.nuclear_spacing
-            eps = _band_threshold(signal, geometry, axis, width, bin_width)
+            eps = _band_threshold(signal, geometry, axis, width, widths)
         else:
-            eps = threshold_for_area(signal, weights, event.fraction)
-        values = (signal > eps).astype(float)
+            eps = threshold_for_area(signal, weights, event.fraction, widths=widths)
+        values = indicator(signal, eps, widths)
 
     area = float((values * weights).sum())
     if area > 0:
         centroid = np.tensordot(values * weights, geometry.position, axes=([0, 1], [0, 1])) / area
     else:
         centroid = np.full(3, np.nan)
-    length = band_length(values, geometry, axis, bin_width=bin_width)
+    length = band_length(values, geometry, axis)
     coeffs = grid.analyze(values)
     ncoef = shape.coeffs.shape[0]
     if coeffs.shape[0] >= ncoef:  # store at the shape's Lmax

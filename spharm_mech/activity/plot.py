@@ -166,8 +166,7 @@ def plot_activity_3d(
         ax.set_box_aspect(hi_xyz - lo_xyz, zoom=1.0)  # true proportions
         ax.view_init(elev=elev, azim=azim)
         ax.set_axis_off()
-        ax.text2D(0.02, 0.9, f"elev {elev:g}°, azim {azim:g}°", transform=ax.transAxes,
-                  fontsize=9)
+        ax.text2D(0.02, 0.9, f"elev {elev:g}°, azim {azim:g}°", transform=ax.transAxes, fontsize=9)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, cax=fig.add_axes((0.88, 0.25, 0.03, 0.5)), label="activity")
     fig.suptitle(title or "activity on the surface")
