@@ -75,6 +75,86 @@ def _cmd_align(args: argparse.Namespace) -> int:
     return 0
 
 
+def _config_from_args(args: argparse.Namespace):
+    """A ReconstructConfig from the parsed options (unset options keep its defaults)."""
+    from dataclasses import fields
+
+    from spharm_mech.fit.config import ReconstructConfig
+
+    names = {f.name for f in fields(ReconstructConfig)}
+    given = {k: v for k, v in vars(args).items() if k in names and v is not None}
+    if getattr(args, "no_align", False):
+        given["align"] = False
+    for key in ("ventral_field", "anterior_field"):
+        if given.get(key) == "none":
+            given[key] = None
+    return ReconstructConfig(**given)
+
+
+def _progress(line: str) -> None:
+    print(line, flush=True)
+
+
+def _report_result(result, output: Path) -> None:
+    m = result.shape.measure()
+    fit = result.shape.metadata["fit"]
+    print(
+        f"shape: {output} (+ .json sidecar): L={m['lmax']}, {len(m['fields'])} fields, "
+        f"area {m['area']:.6g} um^2, volume {m['volume']:.6g} um^3, "
+        f"total {result.timings['total']:.2f} s"
+    )
+    if "point_distance" in fit:
+        d = fit["point_distance"]
+        print(f"points -> fitted surface: median {d['median_um']:.3f} um, p95 {d['p95_um']:.3f} um")
+
+
+def _cmd_from_points(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.reconstruct import from_points
+
+    result = from_points(
+        args.points,
+        args.output,
+        genes=args.genes,
+        config=_config_from_args(args),
+        progress=_progress,
+    )
+    _report_result(result, args.output)
+    return 0
+
+
+def _cmd_from_mesh(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.reconstruct import from_mesh
+
+    result = from_mesh(args.mesh, args.output, config=_config_from_args(args), progress=_progress)
+    _report_result(result, args.output)
+    return 0
+
+
+def _cmd_convergence(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.reconstruct import convergence
+
+    if any(L < 1 for L in args.lmaxes or []):
+        raise InputError(f"--lmax values must be >= 1, got {args.lmaxes}")
+    csv, png = convergence(
+        args.source,
+        args.output,
+        genes=args.genes,
+        lmaxes=args.lmaxes,
+        config=_config_from_args(args),
+        progress=_progress,
+    )
+    print(f"convergence: {csv} and {png}")
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.reconstruct import plot_shape
+
+    for path in plot_shape(args.shape, args.output, fields=args.field, level=args.level):
+        print(f"figure: {path}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from spharm_mech.bench import run_benchmarks
 
@@ -120,9 +200,118 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mirror", action="store_true", help="impose sagittal mirror symmetry")
     p.set_defaults(func=_cmd_align)
 
+    from spharm_mech.fit.config import ReconstructConfig
+
+    defaults = ReconstructConfig()
+
+    def add_fit_options(p: argparse.ArgumentParser, *, lmax: bool = True) -> None:
+        if lmax:
+            p.add_argument(
+                "--lmax",
+                type=int,
+                default=defaults.lmax,
+                help=f"SH degree (default {defaults.lmax})",
+            )
+        p.add_argument(
+            "--smoothing",
+            type=float,
+            default=defaults.smoothing,
+            help=f"Tikhonov weight on [L(L+1)]^2 c^2 (default {defaults.smoothing:g})",
+        )
+        p.add_argument(
+            "--area-iterations",
+            type=int,
+            default=defaults.area_iterations,
+            help="area-relaxation iterations of the sphere map",
+        )
+
+    def add_align_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument(
+            "--ventral-field",
+            default=defaults.ventral_field,
+            help="field orienting d-v (ventral at -z); 'auto' = sna, else twi; 'none' = shape only",
+        )
+        p.add_argument(
+            "--anterior-field",
+            default=defaults.anterior_field,
+            help="field orienting a-p (anterior at -x); 'auto' = Dfd; 'none' = shape only",
+        )
+        p.add_argument("--no-align", action="store_true", help="keep the input frame")
+
+    def add_surface_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--genes", type=Path, help="gene table (e.g. BDTNP dge.txt)")
+        p.add_argument(
+            "--surface-method", choices=["rbf", "poisson"], default=defaults.surface_method
+        )
+        p.add_argument(
+            "--target-triangles",
+            type=int,
+            default=defaults.target_triangles,
+            help="triangles of the surfaced mesh",
+        )
+        p.add_argument("--spacing", type=float, help="surfacing grid step, um (default extent/200)")
+
+    p = sub.add_parser(
+        "from-points", help="points (+ genes) -> surface -> sphere map -> SH fit -> canonical pose"
+    )
+    p.add_argument("points", type=Path, help="CSV/TSV/PLY points or BDTNP geometry.txt (um)")
+    p.add_argument("-o", "--output", required=True, type=Path, help="output .shp3")
+    add_surface_options(p)
+    add_fit_options(p)
+    add_align_options(p)
+    p.set_defaults(func=_cmd_from_points)
+
+    p = sub.add_parser(
+        "from-mesh", help="mesh -> hole fill/genus-0 check -> sphere map -> SH fit -> pose"
+    )
+    p.add_argument("mesh", type=Path, help="triangle mesh (PLY/OBJ/STL/OFF), um")
+    p.add_argument("-o", "--output", required=True, type=Path, help="output .shp3")
+    p.add_argument(
+        "--max-hole-edges",
+        type=int,
+        default=defaults.max_hole_edges,
+        help="refuse to close a hole with more boundary edges",
+    )
+    add_fit_options(p)
+    add_align_options(p)
+    p.set_defaults(func=_cmd_from_mesh)
+
+    p = sub.add_parser(
+        "convergence", help="percent error of area, volume, distance vs Lmax (CSV + PNG)"
+    )
+    p.add_argument("source", type=Path, help="mesh or points file")
+    p.add_argument("-o", "--output", required=True, type=Path, help="output folder")
+    p.add_argument(
+        "--lmax",
+        dest="lmaxes",
+        type=int,
+        nargs="+",
+        default=None,
+        help="degrees to fit (default 4 6 ... 36)",
+    )
+    add_surface_options(p)
+    add_fit_options(p, lmax=False)
+    p.set_defaults(func=_cmd_convergence)
+
+    p = sub.add_parser("plot", help="angular (theta, phi) maps and 3D views of a shape as PNG")
+    p.add_argument("shape", type=Path)
+    p.add_argument("-o", "--output", required=True, type=Path, help="output folder")
+    p.add_argument(
+        "--field",
+        nargs="+",
+        default=None,
+        help="fields to draw (also mean_curvature, x, y, z); default sna/twi or mean_curvature",
+    )
+    p.add_argument("--level", type=int, default=4, help="icosphere level of the 3D view")
+    p.set_defaults(func=_cmd_plot)
+
     p = sub.add_parser("bench", help="benchmarks against in-process baselines, as ratios")
     p.add_argument(
-        "--stage", nargs="+", default=["sh"], choices=["sh"], help="which benchmarks to run"
+        "--stage",
+        nargs="+",
+        default=["sh"],
+        choices=["sh", "reconstruct"],
+        help="which benchmarks to run",
     )
     p.set_defaults(func=_cmd_bench)
     return parser

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-DEFAULT_NEIGHBOURS = 8
+from spharm_mech.fit.config import DEFAULT_NEIGHBOURS
 
 
 def median_spacing(xyz: NDArray[np.float64]) -> float:

@@ -31,10 +31,8 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from spharm_mech.conventions import n_coefficients
+from spharm_mech.fit.config import DEFAULT_SMOOTHING
 from spharm_mech.fit.design import degree_of_rows, design_matrix_t, order_major_permutation
-
-#: Default Tikhonov weight λ on the L(L+1)-weighted coefficients (see module docstring).
-DEFAULT_SMOOTHING = 1e-8
 
 
 @dataclass(frozen=True)

@@ -27,8 +27,9 @@ from numpy.typing import NDArray
 
 from spharm_mech.conventions import LENGTH_UNIT
 from spharm_mech.errors import InputError
+from spharm_mech.fit.config import ANTERIOR_GENES, VENTRAL_GENES, ReconstructConfig
 from spharm_mech.fit.design import design_matrix_t, order_major_permutation
-from spharm_mech.fit.fields import DEFAULT_NEIGHBOURS, transfer_fields
+from spharm_mech.fit.fields import transfer_fields
 from spharm_mech.fit.lsq import (
     DEFAULT_SMOOTHING,
     fitted_values,
@@ -38,69 +39,7 @@ from spharm_mech.fit.lsq import (
 from spharm_mech.io.points import PointCloud
 from spharm_mech.surface.shape import SHShape
 
-#: Genes tried, in order, to orient the d-v axis (ventral at −z) and the a-p axis (anterior −x).
-VENTRAL_GENES = ("sna", "twi")
-ANTERIOR_GENES = ("Dfd",)
-
 Progress = Callable[[str], None]
-
-
-@dataclass(frozen=True)
-class ReconstructConfig:
-    """Parameters of ``from-points`` / ``from-mesh`` (the single source of defaults).
-
-    Attributes
-    ----------
-    lmax : int
-        SH degree of the fit.
-    smoothing : float
-        Tikhonov weight λ on ``[L(L+1)]² c²`` (dimensionless, see :mod:`.lsq`).
-    surface_method : {"rbf", "poisson"}
-        Surfacing method (:func:`spharm_mech.reconstruct.reconstruct_surface`).
-    target_triangles : int or None
-        Triangles of the surfaced mesh (and of the parameterised mesh).
-    spacing : float or None
-        Surfacing grid step, µm (None: bounding box / 200).
-    area_iterations, conformal_weight
-        Area relaxation of :func:`spharm_mech.parameterize.parameterize_sphere`.
-    field_neighbours : int
-        k of the Gaussian k-NN transfer of point values to vertices.
-    field_sigma : float or None
-        Its Gaussian width, µm (None: median nucleus spacing).
-    ventral_field, anterior_field : str, "auto" or None
-        Fields orienting the canonical pose; "auto" picks the first of
-        :data:`VENTRAL_GENES` / :data:`ANTERIOR_GENES` present, None uses the
-        shape-only rule.
-    align : bool
-        Put the fitted shape in the canonical pose.
-    max_hole_edges : int or None
-        ``from-mesh`` refuses to close a boundary loop longer than this.
-    min_points : int
-        Fewest points accepted by the readers.
-    """
-
-    lmax: int = 36
-    smoothing: float = DEFAULT_SMOOTHING
-    surface_method: str = "rbf"
-    target_triangles: int | None = 20000
-    spacing: float | None = None
-    area_iterations: int = 300
-    conformal_weight: float = 0.02
-    field_neighbours: int = DEFAULT_NEIGHBOURS
-    field_sigma: float | None = None
-    ventral_field: str | None = "auto"
-    anterior_field: str | None = "auto"
-    align: bool = True
-    max_hole_edges: int | None = 200
-    min_points: int = 100
-
-    def __post_init__(self) -> None:
-        if self.lmax < 1:
-            raise InputError(f"lmax must be >= 1, got {self.lmax}")
-        if not self.smoothing >= 0:
-            raise InputError(f"smoothing must be >= 0, got {self.smoothing}")
-        if self.field_neighbours < 1:
-            raise InputError(f"field_neighbours must be >= 1, got {self.field_neighbours}")
 
 
 @dataclass
@@ -476,37 +415,25 @@ def prepare_mesh(
     max_hole_edges: int | None = 200,
     name: str = "mesh",
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], dict]:
-    """Close holes, orient outward and check that a mesh is a genus-0 sphere.
+    """Merge, close holes, orient outward and check that a mesh is a genus-0 sphere.
+
+    Thin wrapper of :func:`spharm_mech.reconstruct.mesh.repair_mesh`.
 
     Returns
     -------
     verts, faces
-        Hole-filled, outward mesh.
+        Repaired, outward mesh.
     report : dict
-        ``n_holes`` closed, ``hole_edges`` per loop and the
-        :func:`~spharm_mech.reconstruct.check_genus0` report.
+        ``n_holes_closed``, ``n_boundary_edges_in`` and the genus-0 check report.
 
     Raises
     ------
     MeshCheckError
         (an :class:`InputError`) naming the failed check.
     """
-    from spharm_mech.reconstruct import check_genus0, close_holes, orient_outward
-    from spharm_mech.reconstruct.mesh import boundary_loops
+    from spharm_mech.reconstruct.mesh import repair_mesh
 
-    loops = boundary_loops(np.asarray(faces))
-    verts, faces = close_holes(verts, faces, max_loop=max_hole_edges)
-    faces = orient_outward(verts, faces)
-    checks = check_genus0(verts, faces, name=name)
-    return (
-        verts,
-        faces,
-        {
-            "n_holes_closed": len(loops),
-            "hole_edges": [int(len(lp)) for lp in loops],
-            "checks": checks,
-        },
-    )
+    return repair_mesh(verts, faces, max_loop=max_hole_edges, name=name)
 
 
 def shape_from_mesh(
@@ -514,7 +441,6 @@ def shape_from_mesh(
     faces: NDArray[np.int64],
     config: ReconstructConfig | None = None,
     *,
-    fields: Mapping[str, NDArray[np.float64]] | None = None,
     name: str = "mesh",
     progress: Progress | None = None,
 ) -> ReconstructResult:
@@ -526,9 +452,6 @@ def shape_from_mesh(
         Vertex positions, µm.
     faces : (F, 3) int
     config : ReconstructConfig, optional
-    fields : mapping of str to (V,) float, optional
-        Per-vertex fields of the input mesh (kept on the original vertices;
-        fill vertices get the Gaussian k-NN average of their neighbours).
     name : str
         Name used in error messages (e.g. the file).
     progress : callable, optional
@@ -537,33 +460,20 @@ def shape_from_mesh(
     say = progress or _quiet
     timings: dict[str, float] = {}
     t = time.perf_counter()
-    n_in = len(verts)
     verts, faces, prep = prepare_mesh(
         np.asarray(verts, float), np.asarray(faces), max_hole_edges=config.max_hole_edges, name=name
     )
     timings["prepare"] = time.perf_counter() - t
     say(
         f"mesh    {timings['prepare']:6.2f} s  closed {prep['n_holes_closed']} holes "
-        f"({sum(prep['hole_edges'])} boundary edges), {len(verts)} vertices, {len(faces)} "
-        f"triangles, Euler {prep['checks']['euler']}, area {prep['checks']['area']:.6g} um^2, "
-        f"volume {prep['checks']['volume']:.6g} um^3"
+        f"({prep['n_boundary_edges_in']} boundary edges), {len(verts)} vertices, {len(faces)} "
+        f"triangles, Euler {prep['euler']}, area {prep['area']:.6g} um^2, "
+        f"volume {prep['volume']:.6g} um^3"
     )
     smap = _parameterize(verts, faces, config, timings, say)
     t = time.perf_counter()
-    vertex_fields = {}
-    if fields:
-        filled, _ = transfer_fields(verts[:n_in], fields, verts[n_in:], k=config.field_neighbours)
-        vertex_fields = {
-            k: np.concatenate([np.asarray(v, float), filled[k]]) for k, v in fields.items()
-        }
     shape, _ = fit_mesh(
-        verts,
-        faces,
-        smap.theta,
-        smap.phi,
-        lmax=config.lmax,
-        smoothing=config.smoothing,
-        fields=vertex_fields,
+        verts, faces, smap.theta, smap.phi, lmax=config.lmax, smoothing=config.smoothing
     )
     timings["fit"] = time.perf_counter() - t
     shape.metadata.update(

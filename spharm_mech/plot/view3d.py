@@ -1,0 +1,100 @@
+"""3D view of an SH embryo coloured by a field (matplotlib Poly3DCollection, PNG)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spharm_mech.surface.shape import SHShape
+
+#: (title, elevation, azimuth) of the default panels; in the canonical frame
+#: they look along +y (from the −y side), from below (the ventral side, −z), and obliquely.
+DEFAULT_VIEWS = (("lateral", 0.0, -90.0), ("ventral", -90.0, -90.0), ("oblique", 25.0, -60.0))
+
+
+def vertex_values(shape: SHShape, name: str, theta: NDArray, phi: NDArray) -> NDArray:
+    """A field (or ``mean_curvature``/``gaussian_curvature``/``x``/``y``/``z``) at (θ, φ)."""
+    if name in shape.fields:
+        return shape.field_values(name, theta, phi)
+    if name in ("x", "y", "z"):
+        return shape.positions(theta, phi)[:, "xyz".index(name)]
+    if name in ("mean_curvature", "gaussian_curvature"):
+        return shape.local_geometry_at(theta, phi)[name]
+    raise KeyError(f"no field {name!r}; fields are {shape.field_names}")
+
+
+def plot_embryo_3d(
+    shape: SHShape,
+    name: str,
+    path: str | os.PathLike,
+    *,
+    level: int = 4,
+    views=DEFAULT_VIEWS,
+    cmap: str = "viridis",
+) -> Path:
+    """Shaded 3D views of the outline, faces coloured by field ``name``.
+
+    Parameters
+    ----------
+    shape : SHShape
+    name : str
+        Field to colour by (or a derived quantity, see :func:`vertex_values`).
+    path : path-like
+        Output PNG.
+    level : int
+        Icosphere level of the triangulation (4 → 5,120 triangles).
+    views : sequence of (title, elevation, azimuth)
+    cmap : str
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import colors
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    tri = SHShape(shape.coeffs).triangulate(level)
+    verts, faces = tri.verts, tri.faces
+    values = vertex_values(shape, name, tri.theta, tri.phi)
+    face_values = values[faces].mean(axis=1)
+    norm = colors.Normalize(vmin=float(values.min()), vmax=float(values.max()))
+    base = plt.get_cmap(cmap)(norm(face_values))
+    corners = verts[faces]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    lo, hi = verts.min(axis=0), verts.max(axis=0)
+    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo).max()
+
+    fig = plt.figure(figsize=(4.2 * len(views) + 0.8, 4.0), dpi=130)
+    for i, (title, elev, azim) in enumerate(views):
+        ax = fig.add_subplot(1, len(views), i + 1, projection="3d")
+        # Lambert shading with a headlight: light along the viewing direction
+        e, a = np.radians(elev), np.radians(azim)
+        eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+        shade = 0.35 + 0.65 * np.clip(normals @ eye, 0.0, 1.0)
+        face_colors = base.copy()
+        face_colors[:, :3] *= shade[:, None]
+        ax.add_collection3d(
+            Poly3DCollection(corners, facecolors=face_colors, edgecolors="none", linewidths=0)
+        )
+        for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+            setter(c - half, c + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.view_init(elev=elev, azim=azim)
+        ax.set_xlabel("x (µm)")
+        ax.set_ylabel("y (µm)")
+        ax.set_zlabel("z (µm)")
+        ax.set_title(title)
+    mappable = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
+    fig.colorbar(mappable, ax=fig.axes, shrink=0.7, label=name)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["DEFAULT_VIEWS", "plot_embryo_3d", "vertex_values"]
