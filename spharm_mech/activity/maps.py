@@ -16,13 +16,16 @@ built from gene fields of the shape in four steps:
    ``0^{-1}`` finite, ``Ī`` is floored at :data:`EXPONENT_FLOOR` before a
    negative power. (The original silently treated negative exponents as +1.)
 3. **Threshold** the signal at ε so that the active *area* equals a target
-   (:func:`threshold_for_area`): grid values are sorted and their
-   surface-area quadrature weights accumulated, so the fraction is measured
-   in µm², not in grid points, and the same ε is found on any grid.
+   (:func:`threshold_for_area`), measured with the surface-area quadrature
+   weights (µm², not grid points). By default boundary nodes carry the
+   covered fraction of their quadrature cell (``edge="cell"``,
+   :func:`indicator`), which makes the area — and hence ε — converge at
+   second order with the grid: the ε found on one grid gives the target area
+   to ~0.3 % on any other. ``edge="sharp"`` gives a pure 0/1 node map.
 4. **Store** the map on the shape as field ``activity_<name>``. A binary map
    projected onto SH at Lmax rings (Gibbs, ~9 % overshoot at the edge), so
    the *stored field* is that SH projection (for files, plots, viewers)
-   while :class:`ActivityResult` also keeps the exact binary grid map for
+   while :class:`ActivityResult` also keeps the exact grid map for
    the mechanics. The mechanics should call :func:`activity_map` on its own
    quadrature grid (cheap) rather than resynthesise the ringing field.
 
@@ -267,7 +270,9 @@ class ActivityResult:
     centroid : (3,) float
         Area-weighted centroid of the map (µm, shape frame).
     band_length : float
-        a-p length ℓ of the active region (µm, :func:`band_length`).
+        a-p length ℓ of the active region (µm, :func:`band_length`);
+        meaningful for regions elongated along a-p (mesoderm, dorsal band),
+        not for circumferential stripes such as the cephalic furrow.
     mean_width : float
         ``area / band_length`` (µm).
     genes : dict of str to str

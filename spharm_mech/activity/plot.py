@@ -59,14 +59,15 @@ def plot_activity_chart(
     title : str, optional
     cmap : str
     contour : float, optional
-        Draw this level as a contour; default 0.5 for a binary map, none otherwise.
+        Draw this level as a contour; default 0.5 for a binary map (≥ 90 % of
+        values exactly 0 or 1), none otherwise.
 
     Returns
     -------
     Path
     """
     vals, grid = _grid_values(shape, values, grid)
-    if contour is None and np.isin(vals, (0.0, 1.0)).all():
+    if contour is None and np.isin(vals, (0.0, 1.0)).mean() > 0.9:  # a (cell-edged) binary map
         contour = 0.5
     theta, phi = np.degrees(grid.theta), np.degrees(grid.phi)
     fig, ax = plt.subplots(figsize=(8, 4), constrained_layout=True)
