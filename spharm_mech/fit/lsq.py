@@ -194,7 +194,9 @@ def solve_normal_equations(
     coeffs : ((lmax+1)², C) float
         In the standard order ``L² + L + K``.
     residual_rms : (C,) float
-        Weighted RMS residual ``sqrt(Σ w (A c − f)²)`` (units of the values).
+        Weighted RMS residual ``sqrt(Σ w (A c − f)²)`` (units of the values),
+        from ``cᵀGc − 2cᵀb + Σ w f²``: cancellation limits it to ~1e-8 × the
+        RMS of the values (use :func:`fitted_values` for exact residuals).
     """
     if smoothing < 0:
         raise ValueError(f"smoothing must be >= 0, got {smoothing}")

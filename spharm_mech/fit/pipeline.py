@@ -141,7 +141,7 @@ def fit_mesh(
         "n_samples": int(len(verts)),
         "weighting": "one-third-triangle vertex area",
         "solver": "normal equations, Jacobi-preconditioned CG",
-        "residual_rms_um": float(np.sqrt(np.sum(rms[:3] ** 2))),
+        "residual_rms_um": float(np.sqrt(weights @ residual**2 / weights.sum())),
         "residual_max_um": float(residual.max()),
         "residual_p95_um": float(np.percentile(residual, 95)),
         "field_residual_rms": {n: float(rms[3 + i]) for i, n in enumerate(names)},
@@ -153,8 +153,9 @@ def fit_mesh(
 def resolve_field(names: list[str], requested: str | None, candidates: tuple[str, ...], role: str):
     """Pick the alignment field: an explicit name (must exist), "auto", or None.
 
-    "auto" matches the candidates exactly, then case-insensitively, then
-    ignoring a cohort suffix (``sna__6``). Returns the field name or None.
+    "auto" takes the first candidate present, matched exactly, else
+    case-insensitively, else ignoring a cohort suffix (``sna__6``). Returns
+    the field name or None.
     """
     if requested is None:
         return None
@@ -162,12 +163,13 @@ def resolve_field(names: list[str], requested: str | None, candidates: tuple[str
         if requested not in names:
             raise InputError(f"no field {requested!r} to orient the {role} axis; fields: {names}")
         return requested
-    for match in (
+    rules = (
         lambda n, c: n == c,
         lambda n, c: n.lower() == c.lower(),
         lambda n, c: n.split("__")[0].lower() == c.lower(),
-    ):
-        for cand in candidates:
+    )
+    for cand in candidates:  # candidate order first: sna in any spelling before twi
+        for match in rules:
             hits = [n for n in names if match(n, cand)]
             if hits:
                 return hits[0]

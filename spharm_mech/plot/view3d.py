@@ -66,9 +66,8 @@ def plot_embryo_3d(
     normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     lo, hi = verts.min(axis=0), verts.max(axis=0)
-    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo).max()
 
-    fig = plt.figure(figsize=(4.2 * len(views) + 0.8, 4.0), dpi=130)
+    fig = plt.figure(figsize=(4.6 * len(views) + 0.8, 3.6), dpi=130)
     for i, (title, elev, azim) in enumerate(views):
         ax = fig.add_subplot(1, len(views), i + 1, projection="3d")
         # Lambert shading with a headlight: light along the viewing direction
@@ -80,19 +79,22 @@ def plot_embryo_3d(
         ax.add_collection3d(
             Poly3DCollection(corners, facecolors=face_colors, edgecolors="none", linewidths=0)
         )
-        for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
-            setter(c - half, c + half)
-        ax.set_box_aspect((1, 1, 1))
+        for setter, a, b in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), lo, hi, strict=True):
+            setter(a, b)
+        ax.set_box_aspect(hi - lo)  # true proportions, µm equal on all axes
         ax.view_init(elev=elev, azim=azim)
-        ax.set_xlabel("x (µm)")
-        ax.set_ylabel("y (µm)")
-        ax.set_zlabel("z (µm)")
-        ax.set_title(title)
+        ax.set_axis_off()  # the tick labels of a 3D box only clutter an orthographic-ish view
+        ax.set_title(f"{title} (elev {elev:.0f}°, azim {azim:.0f}°)", fontsize=9)
     mappable = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(mappable, ax=fig.axes, shrink=0.7, label=name)
+    fig.colorbar(mappable, ax=fig.axes, shrink=0.6, fraction=0.02, pad=0.01, label=name)
+    extent = hi - lo
+    fig.suptitle(
+        f"{name}; outline {extent[0]:.0f} × {extent[1]:.0f} × {extent[2]:.0f} µm (x × y × z)",
+        fontsize=10,
+    )
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return path
 
