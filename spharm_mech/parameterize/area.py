@@ -1,16 +1,20 @@
 """Area-equalising relaxation of a spherical map, fold-over free by construction.
 
 Energy
-    With ``d_t = det(x_a, x_b, x_c)`` (six times the signed volume of the
-    tetrahedron (0, a, b, c); for small triangles on the unit sphere twice
-    their area), ``D = Σ d_t``, and the mesh's relative areas
-    ``w_t = A_t / Σ A``, we minimise the authalic energy
+    With ``Ω_t`` the signed solid angle of the geodesic triangle (Van
+    Oosterom & Strackee: ``Ω = 2 atan2(det(a,b,c), 1 + a·b + b·c + c·a)``,
+    positive iff ``det(a, b, c) > 0``), ``Ω = Σ Ω_t`` (4π for a bijection)
+    and the mesh's relative areas ``w_t = A_t / Σ A``, we minimise the
+    authalic energy
 
-        E_area = Σ_t w_t · log²( (d_t / D) / w_t ),
+        E_area = Σ_t w_t · log²( (Ω_t / Ω) / w_t ),
 
     the area-weighted mean squared log area ratio: zero iff every triangle
     gets its mesh share of the sphere, symmetric in over/under-sampling, and
-    a barrier (→ ∞) as any ``d_t → 0⁺``. Optionally a small multiple of the
+    a barrier (→ ∞) as any ``Ω_t → 0⁺``. The solid angle, not the chordal
+    ``det`` (which *shrinks* again as a triangle grows past a hemisphere),
+    is what the SH fit's sampling density depends on, and using it leaves
+    the optimiser no way to hide area in a few huge triangles. Optionally a small multiple of the
     conformal energy ``½ tr(XᵀLX)/4π − 1`` (cotangent Laplacian of the mesh;
     zero for a conformal map) keeps triangles from shearing, because the
     area-preserving maps form a huge family and pure area descent is free to
@@ -26,16 +30,17 @@ Optimiser
     hundred iterations rather than thousands.
 
 Fold-over guard
-    Every trial step is accepted only if all ``d_t > 0`` (no flipped
+    Every trial step is accepted only if all ``det > 0`` (no flipped
     triangle) and the signed solid angles still sum to 4π (the covering
     degree stays 1, so the map stays a bijection), and the Armijo condition
     holds; otherwise the step is halved (backtracking). The barrier makes
-    ``d_t → 0`` expensive, so backtracking is rarely triggered by flips.
+    ``Ω_t → 0`` expensive, so backtracking is rarely triggered by flips.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -50,7 +55,6 @@ from ._geometry import (
     face_areas,
     factor_spd,
     laplacian,
-    solid_angles,
     vertex_areas,
 )
 
@@ -84,14 +88,24 @@ class RelaxInfo:
     stop_reason: str
 
 
+class _State(NamedTuple):
+    """Per-triangle quantities of one iterate."""
+
+    det: FloatArray  # (F,) det(a, b, c)
+    den: FloatArray  # (F,) 1 + a·b + b·c + c·a
+    omega: FloatArray  # (F,) signed solid angle, sr
+
+
 class _Energy:
     """Energy, gradient and validity test on a fixed mesh (precomputed operators)."""
 
     def __init__(self, verts: FloatArray, faces: IntArray, conformal_weight: float) -> None:
         self.faces = faces
         area = face_areas(verts, faces)
-        self.w = area / area.sum()
-        self.log_w = np.log(np.maximum(self.w, 1e-300))
+        # Floor the targets so that a (near-)degenerate mesh triangle does not
+        # demand a zero-area image (log → −∞).
+        area = np.maximum(area, 1e-6 * area.mean())
+        self.set_targets(area / area.sum())
         self.scatter = corner_incidence(faces, len(verts))
         self.lam = float(conformal_weight)
         w_cot = cotangent_weights(verts, faces)
@@ -104,37 +118,53 @@ class _Energy:
         pre = laplacian(clamp_positive(w_cot)) + sp.diags(m / m.sum() * 2.0 * np.pi)
         self.pre_lu = factor_spd(pre)
 
-    def dets(self, x: FloatArray) -> FloatArray:
+    def set_targets(self, shares: FloatArray) -> None:
+        """Target share of the sphere per triangle (positive, summing to 1)."""
+        self.w = shares
+        self.log_w = np.log(shares)
+
+    def state(self, x: FloatArray) -> _State:
         f = self.faces
-        return np.einsum("ij,ij->i", x[f[:, 0]], cross(x[f[:, 1]], x[f[:, 2]]))
+        a, b, c = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
+        det = np.einsum("ij,ij->i", a, cross(b, c))
+        den = 1.0 + np.einsum("ij,ij->i", a, b + c) + np.einsum("ij,ij->i", b, c)
+        return _State(det, den, 2.0 * np.arctan2(det, den))
 
-    def valid(self, x: FloatArray, d: FloatArray) -> bool:
+    @staticmethod
+    def valid(st: _State) -> bool:
         """No flipped triangle and covering degree 1 (solid angles sum to 4π)."""
-        if d.min() <= 0:
+        if st.det.min() <= 0:
             return False
-        return abs(solid_angles(x, self.faces).sum() / (4 * np.pi) - 1.0) < 1e-3
+        return abs(st.omega.sum() / (4 * np.pi) - 1.0) < 1e-3
 
-    def value(self, x: FloatArray, d: FloatArray) -> tuple[float, float]:
-        dsum = d.sum()
-        ell = np.log(d) - np.log(dsum) - self.log_w
-        e_area = float(self.w @ ell**2)
+    def _log_ratio(self, st: _State) -> FloatArray:
+        return np.log(st.omega) - np.log(st.omega.sum()) - self.log_w
+
+    def value(self, x: FloatArray, st: _State) -> tuple[float, float]:
+        ell = self._log_ratio(st)
+        e_area = _dot(self.w, ell**2)
         e = e_area
         if self.lap is not None:
+            # ½ tr(XᵀLX) is the PL Dirichlet energy; it equals the image area
+            # (≈ 4π) iff the map is conformal, so this term is ≥ 0.
             e += self.lam * (0.5 * float(np.sum(x * (self.lap @ x))) / (4 * np.pi) - 1.0)
         return e, e_area
 
-    def grad(self, x: FloatArray, d: FloatArray) -> FloatArray:
+    def grad(self, x: FloatArray, st: _State) -> FloatArray:
         f = self.faces
-        dsum = d.sum()
-        ell = np.log(d) - np.log(dsum) - self.log_w
-        # dE/dd_t; the second term is the normalisation by D = Σ d.
-        g_d = 2.0 * self.w * ell / d - 2.0 * float(self.w @ ell) / dsum
+        ell = self._log_ratio(st)
+        osum = st.omega.sum()
+        # dE/dΩ_t; the second term is the normalisation by Σ Ω (≈ 4π).
+        g_om = 2.0 * self.w * ell / st.omega - 2.0 * _dot(self.w, ell) / osum
+        # Ω = 2 atan2(det, den) ⇒ dΩ = 2 (den·d det − det·d den) / (det² + den²)
+        k = 2.0 * g_om / (st.det**2 + st.den**2)
+        k_det, k_den = (k * st.den)[:, None], (k * st.det)[:, None]
         xa, xb, xc = x[f[:, 0]], x[f[:, 1]], x[f[:, 2]]
         s0, s1, s2 = self.scatter
         g = (
-            s0 @ (g_d[:, None] * cross(xb, xc))
-            + s1 @ (g_d[:, None] * cross(xc, xa))
-            + s2 @ (g_d[:, None] * cross(xa, xb))
+            s0 @ (k_det * cross(xb, xc) - k_den * (xb + xc))
+            + s1 @ (k_det * cross(xc, xa) - k_den * (xc + xa))
+            + s2 @ (k_det * cross(xa, xb) - k_den * (xa + xb))
         )
         if self.lap is not None:
             g += self.lam * (self.lap @ x) / (4 * np.pi)
@@ -143,6 +173,12 @@ class _Energy:
     def precondition(self, g: FloatArray) -> FloatArray:
         """Apply ``P = (L⁺ + M)⁻¹`` to each coordinate column (SPD, linear)."""
         return self.pre_lu.solve(g)
+
+
+def _dot(a: FloatArray, b: FloatArray) -> float:
+    """Dot product without BLAS: on a busy 2-core machine OpenBLAS's threaded
+    ``ddot`` took ~8 ms for 20k entries (thread hand-off), this ~20 µs."""
+    return float(np.einsum("i,i->", a, b))
 
 
 def _tangent(x: FloatArray, v: FloatArray) -> FloatArray:
@@ -154,68 +190,36 @@ def _retract(x: FloatArray) -> FloatArray:
     return x / np.linalg.norm(x, axis=1, keepdims=True)
 
 
-def relax_area(
-    verts: FloatArray,
-    faces: IntArray,
-    sphere: FloatArray,
-    *,
-    iterations: int = 400,
-    conformal_weight: float = 0.0,
-    tol: float = 1e-7,
-    memory: int = 10,
-) -> tuple[FloatArray, RelaxInfo]:
-    """Relax a bijective spherical map toward the mesh's relative triangle areas.
+@dataclass
+class _Counters:
+    iterations: int = 0
+    backtracks: int = 0
+    rejected: int = 0
 
-    Parameters
-    ----------
-    verts : (V, 3) float
-        Mesh vertex positions (µm).
-    faces : (F, 3) int
-        Outward-oriented triangles.
-    sphere : (V, 3) float
-        Starting map: unit vectors with every ``det(a, b, c) > 0``.
-    iterations : int
-        Maximum number of accepted L-BFGS steps (0 returns the input).
-    conformal_weight : float
-        Weight λ of the conformal regulariser (0 = pure area equalisation).
-    tol : float
-        Stop when the relative energy decrease over 10 steps is below ``tol``.
-    memory : int
-        Number of L-BFGS correction pairs.
 
-    Returns
-    -------
-    sphere : (V, 3) float
-        Relaxed unit vectors, still flip-free and bijective.
-    info : RelaxInfo
+def _minimize(
+    en: _Energy,
+    x: FloatArray,
+    iterations: int,
+    tol: float,
+    memory: int,
+    cnt: _Counters,
+    area_goal: float = 0.0,
+) -> tuple[FloatArray, str]:
+    """Riemannian L-BFGS with the fold-over guard; returns the iterate and stop reason.
 
-    Raises
-    ------
-    ValueError
-        If the starting map has a flipped triangle or is not a bijection.
+    Stops early once the authalic energy is below ``area_goal``.
     """
-    faces = np.asarray(faces, dtype=np.int64)
-    x = _retract(np.asarray(sphere, dtype=float))
-    en = _Energy(np.asarray(verts, dtype=float), faces, conformal_weight)
-    d = en.dets(x)
-    if not en.valid(x, d):
-        raise ValueError("starting map has flipped triangles or is not a bijection")
-    e, e_area = en.value(x, d)
-    e0 = e
-    if iterations <= 0:
-        return x, RelaxInfo(0, e0, e, e_area, 0, 0, "iterations=0")
-
-    g = en.grad(x, d)
+    st = en.state(x)
+    e, _ = en.value(x, st)
+    g = en.grad(x, st)
     pg = en.precondition(g)
     # Correction pairs (s, y, P y). With y = g_new − g (each gradient tangent at
     # its own point) and a linear P, P y = P g_new − P g, so the two-loop
     # recursion below needs just one preconditioner solve per iteration.
     pairs: list[tuple[FloatArray, FloatArray, FloatArray]] = []
     history = [e]
-    backtracks = rejected = 0
-    reason = "max iterations"
-    it = 0
-    for it in range(1, iterations + 1):  # noqa: B007 - reported
+    for _ in range(iterations):
         # L-BFGS two-loop recursion with H0 = γ P (P the Sobolev preconditioner).
         q = g.copy()
         pq = pg.copy()
@@ -244,23 +248,23 @@ def relax_area(
         accepted = False
         for _ in range(40):
             x_new = _retract(x + step * p)
-            d_new = en.dets(x_new)
-            if not en.valid(x_new, d_new):
-                rejected += 1
+            st_new = en.state(x_new)
+            if not en.valid(st_new):
+                cnt.rejected += 1
             else:
-                e_new, e_area_new = en.value(x_new, d_new)
+                e_new, e_area = en.value(x_new, st_new)
                 if e_new <= e + 1e-4 * step * slope:
                     accepted = True
                     break
             step *= 0.5
-            backtracks += 1
+            cnt.backtracks += 1
         if not accepted:
             if pairs:  # retry once without curvature memory
                 pairs.clear()
                 continue
-            reason = "line search failed"
-            break
-        g_new = en.grad(x_new, d_new)
+            return x, "line search failed"
+        cnt.iterations += 1
+        g_new = en.grad(x_new, st_new)
         pg_new = en.precondition(g_new)
         s_vec = x_new - x
         y_vec = g_new - g
@@ -268,9 +272,95 @@ def relax_area(
             pairs.append((s_vec, y_vec, pg_new - pg))
             if len(pairs) > memory:
                 pairs.pop(0)
-        x, d, g, pg, e, e_area = x_new, d_new, g_new, pg_new, e_new, e_area_new
+        x, st, g, pg, e = x_new, st_new, g_new, pg_new, e_new
         history.append(e)
+        if e_area < area_goal:
+            return x, "goal reached"
         if len(history) > 10 and history[-11] - e <= tol * max(abs(history[-11]), 1e-12):
-            reason = "converged"
-            break
-    return x, RelaxInfo(it, e0, e, e_area, backtracks, rejected, reason)
+            return x, "converged"
+    return x, "max iterations"
+
+
+def relax_area(
+    verts: FloatArray,
+    faces: IntArray,
+    sphere: FloatArray,
+    *,
+    iterations: int = 400,
+    conformal_weight: float = 0.0,
+    tol: float = 1e-7,
+    memory: int = 10,
+    stage_log_step: float = 2.0,
+) -> tuple[FloatArray, RelaxInfo]:
+    """Relax a bijective spherical map toward the mesh's relative triangle areas.
+
+    Large initial distortion (long or thin parts, which a conformal map
+    shrinks exponentially) is removed by continuation: the target shares
+    go from the current ones to the mesh's in stages,
+    ``log target(s) = (1 − s) log(current share) + s log(mesh share)``, with
+    ``s`` stepped so that each stage moves the 95th-percentile log ratio by at
+    most ``stage_log_step``. Each stage starts at the previous one's optimum,
+    so no stage must expand a region by more than a factor ~e² — far fewer
+    steps are cut short by the fold-over guard.
+
+    Parameters
+    ----------
+    verts : (V, 3) float
+        Mesh vertex positions (µm).
+    faces : (F, 3) int
+        Outward-oriented triangles.
+    sphere : (V, 3) float
+        Starting map: unit vectors with every ``det(a, b, c) > 0``.
+    iterations : int
+        Maximum number of accepted L-BFGS steps over all stages (0 returns
+        the input).
+    conformal_weight : float
+        Weight λ of the conformal regulariser (0 = pure area equalisation).
+    tol : float
+        Stop a stage when the relative energy decrease over 10 steps is below
+        ``tol`` (10 × ``tol`` for the intermediate stages).
+    memory : int
+        Number of L-BFGS correction pairs.
+    stage_log_step : float
+        Largest change of the 95th-percentile ``|log ratio|`` per stage.
+
+    Returns
+    -------
+    sphere : (V, 3) float
+        Relaxed unit vectors, still flip-free and bijective.
+    info : RelaxInfo
+
+    Raises
+    ------
+    ValueError
+        If the starting map has a flipped triangle or is not a bijection.
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    x = _retract(np.asarray(sphere, dtype=float))
+    en = _Energy(np.asarray(verts, dtype=float), faces, conformal_weight)
+    st = en.state(x)
+    if not en.valid(st):
+        raise ValueError("starting map has flipped triangles or is not a bijection")
+    e0, e_area0 = en.value(x, st)
+    if iterations <= 0:
+        return x, RelaxInfo(0, e0, e0, e_area0, 0, 0, "iterations=0")
+
+    log_final = en.log_w.copy()
+    log_start = np.log(st.omega / st.omega.sum())
+    spread = float(np.percentile(np.abs(log_start - log_final), 95))
+    n_stages = max(1, int(np.ceil(spread / stage_log_step)))
+    cnt = _Counters()
+    reason = "max iterations"
+    for k in range(1, n_stages + 1):
+        s = k / n_stages
+        log_t = (1.0 - s) * log_start + s * log_final
+        en.set_targets(np.exp(log_t - np.log(np.exp(log_t).sum())))
+        final = k == n_stages
+        budget = iterations - cnt.iterations if final else iterations // (2 * n_stages)
+        # Intermediate stages stop early (rms log ratio 0.1 w.r.t. their own
+        # targets): polishing a map toward interpolated targets that no
+        # shape has lets it shear needlessly, which later stages then undo.
+        goal = 0.0 if final else 0.01
+        x, reason = _minimize(en, x, budget, tol if final else 10 * tol, memory, cnt, goal)
+    e, e_area = en.value(x, en.state(x))
+    return x, RelaxInfo(cnt.iterations, e0, e, e_area, cnt.backtracks, cnt.rejected, reason)

@@ -199,9 +199,16 @@ def conformal_map(
     # Second pass: re-solve the northern half (around the puncture) with the
     # southern half pinned, in the plane of the south-pole projection.
     fixed2 = sphere[:, 2] <= 0.0
-    w = _stereo_south(sphere)
+    if fixed2.all() or not fixed2.any():  # only in tiny meshes: nothing to repair
+        return sphere, info
+    # Only pinned vertices next to free ones enter the solve; keep the others
+    # (possibly at the projection pole itself) out of the projection.
+    w = np.zeros((n, 2))
+    safe = sphere[:, 2] > -1.0 + 1e-9
+    w[safe] = _stereo_south(sphere[safe])
     w2 = _solve_dirichlet(lap, fixed2, w[fixed2])
-    sphere2 = _inverse_stereo_south(w2)
+    sphere2 = sphere.copy()
+    sphere2[~fixed2] = _inverse_stereo_south(w2[~fixed2])
     if np.all(signed_volumes(sphere2, faces) > 0) or not np.all(signed_volumes(sphere, faces) > 0):
         sphere = sphere2
         info = ConformalInfo(

@@ -74,7 +74,7 @@ def mobius_normalize(
     x = np.asarray(points, dtype=float)
     it = 0
     for it in range(1, max_iter + 1):  # noqa: B007 - it is returned
-        c = w @ x
+        c = np.einsum("i,ij->j", w, x)  # not BLAS: see area._dot
         nc = float(np.linalg.norm(c))
         if nc < tol:
             break
