@@ -303,3 +303,46 @@ def test_lightsheet_mesh_hole_filled():
         "conformal_distortion_p95",
     ):
         assert isinstance(q[key], float) and np.isfinite(q[key])
+
+
+@pytest.mark.parametrize("maker", ["create_tetrahedron", "create_octahedron", "create_box"])
+def test_tiny_polyhedra_get_equal_area_maps(maker):
+    """Few-vertex meshes whose faces all have equal area must map to equal solid angles."""
+    m = getattr(o3d.geometry.TriangleMesh, maker)()
+    v = np.asarray(m.vertices)
+    v = v - v.mean(axis=0)
+    f = np.asarray(m.triangles, dtype=np.int64)
+    res = parameterize_sphere(v, f)
+    assert n_flipped(res.sphere_xyz, f) == 0
+    # independent solid angles (Van Oosterom–Strackee), each should be 4π / F
+    a, b, c = (res.sphere_xyz[f[:, k]] for k in range(3))
+    num = signed_volumes(res.sphere_xyz, f)
+    den = 1 + (a * b).sum(1) + (b * c).sum(1) + (c * a).sum(1)
+    omega = 2 * np.arctan2(num, den)
+    np.testing.assert_allclose(omega, 4 * np.pi / len(f), rtol=1e-3)
+
+
+def test_uniform_weight_fallback_is_flip_free():
+    from spharm_mech.parameterize.conformal import conformal_map
+
+    v, f = icosphere(4)
+    v = v * np.array([250.0, 100.0, 100.0])
+    x, info = conformal_map(v, f, weights="uniform")
+    assert n_flipped(x, f) == 0
+    np.testing.assert_allclose(np.linalg.norm(x, axis=1), 1.0, atol=1e-12)
+
+
+def test_area_energy_gradient_matches_finite_differences():
+    from spharm_mech.parameterize.area import _Energy, _tangent
+
+    u, f = icosphere(2)
+    rng = np.random.default_rng(0)
+    x = u + 0.02 * rng.normal(size=u.shape)
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    en = _Energy(u * np.array([3.0, 1.0, 1.0]), f, conformal_weight=0.05)
+    g = en.grad(x, en.state(x))
+    d = _tangent(x, rng.normal(size=x.shape))
+    h = 1e-6
+    e_plus = en.value(x + h * d, en.state(x + h * d))[0]
+    e_minus = en.value(x - h * d, en.state(x - h * d))[0]
+    assert (e_plus - e_minus) / (2 * h) == pytest.approx(float(np.sum(g * d)), rel=1e-6)

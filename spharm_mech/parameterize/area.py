@@ -14,11 +14,14 @@ Energy
     a barrier (→ ∞) as any ``Ω_t → 0⁺``. The solid angle, not the chordal
     ``det`` (which *shrinks* again as a triangle grows past a hemisphere),
     is what the SH fit's sampling density depends on, and using it leaves
-    the optimiser no way to hide area in a few huge triangles. Optionally a small multiple of the
-    conformal energy ``½ tr(XᵀLX)/4π − 1`` (cotangent Laplacian of the mesh;
-    zero for a conformal map) keeps triangles from shearing, because the
+    the optimiser no way to hide area in a few huge triangles (with ``det``
+    it did exactly that on a cube: two triangles took half the sphere each).
+    A small multiple λ of the conformal energy ``½ tr(XᵀLX)/4π − 1``
+    (cotangent Laplacian of the mesh; the PL Dirichlet energy minus the
+    image area, zero iff conformal) keeps triangles from shearing needlessly:
     area-preserving maps form a huge family and pure area descent is free to
-    wander among them.
+    wander among them. A per-triangle MIPS term was tried as well; it gave the
+    same distortion on the test shapes at ~3× the cost per evaluation.
 
 Optimiser
     Riemannian L-BFGS on the product of spheres: gradients are projected on
@@ -27,14 +30,23 @@ Optimiser
     ``(L⁺ + M)⁻¹`` (clamped cotangent Laplacian plus normalised mass; LU
     factorised once) which moves whole regions at a time, so the global
     redistribution of area needed for elongated shapes takes tens to a few
-    hundred iterations rather than thousands.
+    hundred iterations rather than thousands. One preconditioner solve per
+    iteration (see :func:`_minimize`).
+
+Continuation
+    When the starting map is far from area preserving (a conformal map
+    squeezes long or thin parts exponentially), the targets move from the
+    current shares to the mesh's in stages; see :func:`relax_area`.
 
 Fold-over guard
     Every trial step is accepted only if all ``det > 0`` (no flipped
     triangle) and the signed solid angles still sum to 4π (the covering
     degree stays 1, so the map stays a bijection), and the Armijo condition
-    holds; otherwise the step is halved (backtracking). The barrier makes
-    ``Ω_t → 0`` expensive, so backtracking is rarely triggered by flips.
+    holds; otherwise the step is halved (backtracking). ``det`` keeps its sign
+    under the retraction (row scaling by positive norms), so the test is
+    exact. On embryo-like shapes flips are rarely even attempted; on a
+    thin, strongly bent tube (a stress test) they cut many steps short and
+    convergence slows, but the map stays bijective.
 """
 
 from __future__ import annotations
@@ -77,6 +89,10 @@ class RelaxInfo:
         Trial steps rejected because a triangle would flip or the covering
         degree would change.
     stop_reason : str
+        Of the last stage: "converged", "max iterations", "line search
+        failed", "goal reached" or "iterations=0".
+    stages : int
+        Number of continuation stages.
     """
 
     iterations: int
@@ -86,6 +102,7 @@ class RelaxInfo:
     backtracks: int
     rejected_for_flips: int
     stop_reason: str
+    stages: int = 1
 
 
 class _State(NamedTuple):
@@ -343,7 +360,7 @@ def relax_area(
         raise ValueError("starting map has flipped triangles or is not a bijection")
     e0, e_area0 = en.value(x, st)
     if iterations <= 0:
-        return x, RelaxInfo(0, e0, e0, e_area0, 0, 0, "iterations=0")
+        return x, RelaxInfo(0, e0, e0, e_area0, 0, 0, "iterations=0", 0)
 
     log_final = en.log_w.copy()
     log_start = np.log(st.omega / st.omega.sum())
@@ -363,4 +380,6 @@ def relax_area(
         goal = 0.0 if final else 0.01
         x, reason = _minimize(en, x, budget, tol if final else 10 * tol, memory, cnt, goal)
     e, e_area = en.value(x, en.state(x))
-    return x, RelaxInfo(cnt.iterations, e0, e, e_area, cnt.backtracks, cnt.rejected, reason)
+    return x, RelaxInfo(
+        cnt.iterations, e0, e, e_area, cnt.backtracks, cnt.rejected, reason, n_stages
+    )

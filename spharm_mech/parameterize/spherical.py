@@ -19,11 +19,16 @@ Why this pipeline
        that puts the mesh-area-weighted centroid at the origin: the best
        conformal starting point for area correction (removes the gross
        crowding at the ends of elongated shapes).
-    3. :func:`~spharm_mech.parameterize.area.relax_area` — L-BFGS on the
-       authalic energy ``Σ w_t log²(share on sphere / share on mesh)`` plus
-       a small conformal regulariser, with a Sobolev preconditioner; every
-       step is checked for flipped triangles and covering degree and is
-       halved (backtracking) until valid, so the result stays bijective.
+    3. :func:`~spharm_mech.parameterize.area.relax_area` — Riemannian L-BFGS
+       on the authalic energy ``Σ w_t log²(solid-angle share / mesh share)``
+       plus a small conformal regulariser, with a Sobolev (Laplacian)
+       preconditioner and, for strongly distorted starts, continuation over
+       the target shares; every trial step is checked for flipped triangles
+       and covering degree and halved (backtracking) until valid, so the
+       result stays bijective. A gradient method rather than an iterative
+       area-weighted Laplacian or a density-equalising flow because it
+       minimises a stated objective, converges in tens of iterations with
+       the preconditioner, and makes the no-flip guarantee a simple check.
 
 Conventions
     ``theta = arccos(z)`` ∈ [0, π] (polar angle from +z) and
@@ -179,6 +184,7 @@ def parameterize_sphere(
             "initial_area_log_ratio_abs_p95": initial["area_log_ratio_abs_p95"],
             "initial_conformal_distortion_p95": initial["conformal_distortion_p95"],
             "relax_iterations": int(relax.iterations),
+            "relax_stages": int(relax.stages),
             "relax_stop_reason": relax.stop_reason,
             "relax_conformal_weight": float(conformal_weight),
             "relax_rejected_steps": int(relax.rejected_for_flips),
