@@ -302,6 +302,17 @@ def _finish(
     return shape, transform
 
 
+def _check_alignment_fields(names: list[str], config: ReconstructConfig, source: str) -> None:
+    """Fail before any work if an explicitly named alignment field is missing."""
+    if not config.align:
+        return
+    for requested, role in ((config.ventral_field, "d-v"), (config.anterior_field, "a-p")):
+        if requested not in (None, "auto") and requested not in names:
+            raise InputError(
+                f"{source}: no field {requested!r} to orient the {role} axis; fields: {names}"
+            )
+
+
 def _quiet(_: str) -> None:
     pass
 
@@ -357,6 +368,7 @@ def shape_from_points(
 
     config = config or ReconstructConfig()
     say = progress or _quiet
+    _check_alignment_fields(points.gene_names, config, points.source)
     timings: dict[str, float] = {}
     t = time.perf_counter()
     surf = reconstruct_surface(
@@ -460,6 +472,7 @@ def shape_from_mesh(
     """
     config = config or ReconstructConfig()
     say = progress or _quiet
+    _check_alignment_fields([], config, name)
     timings: dict[str, float] = {}
     t = time.perf_counter()
     verts, faces, prep = prepare_mesh(
