@@ -316,9 +316,13 @@ def relax_area(
     go from the current ones to the mesh's in stages,
     ``log target(s) = (1 − s) log(current share) + s log(mesh share)``, with
     ``s`` stepped so that each stage moves the 95th-percentile log ratio by at
-    most ``stage_log_step``. Each stage starts at the previous one's optimum,
-    so no stage must expand a region by more than a factor ~e² — far fewer
-    steps are cut short by the fold-over guard.
+    most ``stage_log_step``; intermediate stages stop once their rms log
+    ratio is below 0.1. No stage then has to expand a region by more than a
+    factor ~e². On the embryo-like test shapes this changes little (one or
+    two stages); on a thin, strongly bent tube (a stress test) it was the
+    difference between converging (95th percentile of ``|log ratio|`` 0.03)
+    and stalling (1.8) within 300 iterations, although results on such
+    extreme shapes remain sensitive to details of the descent path.
 
     Parameters
     ----------

@@ -150,9 +150,15 @@ def _main(argv: list[str]) -> None:
 
         m = o3d.io.read_triangle_mesh(path)
         v, f = np.asarray(m.vertices), np.asarray(m.triangles, dtype=np.int64)
-        a, b, c = (v[f[:, k]] - v.mean(0) for k in range(3))
-        if np.einsum("ij,ij->i", a, np.cross(b, c)).sum() < 0:  # inward-wound file
-            f = f[:, ::-1].copy()
+        if len(f) == 0:
+            raise SystemExit(f"{path}: no triangles read (missing or unsupported file)")
+        try:  # bench convenience only: close small holes (the light-sheet mesh has two)
+            from spharm_mech.reconstruct import close_holes, orient_outward
+
+            v, f = close_holes(v, f)
+            f = orient_outward(v, f)
+        except ImportError:
+            pass
         cases.append((path, v, f))
     keys = (
         "flipped_triangles",
