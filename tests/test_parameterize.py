@@ -178,6 +178,12 @@ def test_icosphere_ellipsoid_area_correction():
     assert p95_relax < 0.2
     assert p95_relax < 0.1 * p95_conf
     assert relaxed.quality["area_log_ratio_abs_p95"] < 0.2
+    # Möbius-balanced: the mesh-area-weighted centroid of the map is the origin
+    m = np.zeros(len(v))
+    e1, e2 = v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]
+    np.add.at(m, f.ravel(), np.repeat(np.linalg.norm(np.cross(e1, e2), axis=1), 3))
+    for res in (conformal, relaxed):
+        assert np.linalg.norm(m @ res.sphere_xyz / m.sum()) < 1e-3
 
 
 def test_marching_cubes_ellipsoid():

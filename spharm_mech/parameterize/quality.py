@@ -83,6 +83,9 @@ def map_quality(verts: FloatArray, faces: IntArray, sphere_xyz: FloatArray) -> d
             the sphere angle taken on the flat chordal triangle.
         ``conformal_distortion_mean``, ``conformal_distortion_p95``
             Of ``K = σ1/σ2`` per triangle (1 = conformal).
+        ``area_weighted_centroid_norm``
+            ``|Σ m_i x_i / Σ m_i|`` with barycentric mesh vertex areas m_i:
+            0 when the mesh's area is balanced over the sphere.
     """
     verts = np.asarray(verts, dtype=float)
     faces = np.asarray(faces, dtype=np.int64)
@@ -92,6 +95,8 @@ def map_quality(verts: FloatArray, faces: IntArray, sphere_xyz: FloatArray) -> d
     det = np.einsum("ij,ij->i", a, np.cross(b, c))
     omega = solid_angles(sphere, faces)
     area = face_areas(verts, faces)
+    m = np.bincount(faces.ravel(), weights=np.repeat(area, 3), minlength=len(verts))
+    m /= m.sum()
 
     share_mesh = area / area.sum()
     share_sphere = np.abs(omega) / (4.0 * np.pi)
@@ -122,4 +127,5 @@ def map_quality(verts: FloatArray, faces: IntArray, sphere_xyz: FloatArray) -> d
         "angle_log_ratio_abs_p95": q(loga.ravel(), 95),
         "conformal_distortion_mean": float(kdist.mean()),
         "conformal_distortion_p95": q(kdist, 95),
+        "area_weighted_centroid_norm": float(np.linalg.norm(np.einsum("i,ij->j", m, sphere))),
     }
