@@ -352,3 +352,18 @@ def test_area_energy_gradient_matches_finite_differences():
     e_plus = en.value(x + h * d, en.state(x + h * d))[0]
     e_minus = en.value(x - h * d, en.state(x - h * d))[0]
     assert (e_plus - e_minus) / (2 * h) == pytest.approx(float(np.sum(g * d)), rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.realdata
+def test_bdtnp_reconstructed_surface():
+    """End to end on the surface stage's mesh of the 6,078 BDTNP nuclei (~20k triangles)."""
+    geometry = DATA / "bdtnp" / "geometry.txt"
+    if not geometry.exists():
+        pytest.skip(f"real data not found at {geometry}")
+    reconstruct = pytest.importorskip("spharm_mech.reconstruct")
+    xyz = np.loadtxt(geometry, skiprows=1)
+    v, f = reconstruct.surface_from_points(xyz, target_triangles=20000)
+    res = parameterize_sphere(v, f)
+    assert_valid_map(res, v, f)
+    assert area_log_ratio_p95(v, f, res.sphere_xyz) < 0.05
