@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -81,6 +82,10 @@ def bench_sh_transforms(lmax: int = 36, repeats: int = 7, seed: int = 0) -> dict
     }
 
 
+#: The shared real-data folder (``../shared/data`` next to the project root).
+DATA_DIR = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+
+
 def run_benchmarks(stages: list[str], print_line: Callable[[str], None] = print) -> dict:
     """Run the named benchmark stages and print one line per result."""
     results: dict[str, dict] = {}
@@ -93,4 +98,14 @@ def run_benchmarks(stages: list[str], print_line: Callable[[str], None] = print)
             f"{r['dense_s'] * 1e3:.2f} ms -> {r['speedup']:.1f}x faster "
             f"(max |difference| {r['max_abs_difference']:.1e})"
         )
+    if "reconstruct" in stages:
+        bdtnp = DATA_DIR / "bdtnp"
+        if not (bdtnp / "geometry.txt").is_file():
+            print_line(f"reconstruct: skipped, BDTNP data not found in {bdtnp}")
+        else:
+            from spharm_mech.fit.bench import bench_from_points
+
+            results["reconstruct"] = bench_from_points(
+                bdtnp / "geometry.txt", bdtnp / "dge.txt", print_line=print_line
+            )
     return results
