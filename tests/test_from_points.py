@@ -318,3 +318,36 @@ def test_cli_from_mesh_plot_convergence_on_a_small_shape(tmp_path):
     assert list(table["lmax"]) == [2, 4, 8]
     assert abs(table["area_error_pct"].iloc[-1]) < 0.5
     assert (tmp_path / "conv" / "convergence.png").stat().st_size > 10_000
+
+
+@pytest.fixture(scope="module")
+def synthetic_csv(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("synthetic")
+    res = run("synthetic", "-o", folder, "--lmax", "6", "--n-nuclei", "2500", "--seed", "2")
+    assert res.returncode == 0, res.stderr
+    return folder / "nuclei.csv"
+
+
+def test_cli_from_points_on_synthetic_nuclei(synthetic_csv, tmp_path):
+    out = tmp_path / "s.shp3"
+    res = run("from-points", synthetic_csv, "--lmax", "10", "-o", out)
+    assert res.returncode == 0, res.stderr
+    for stage in ("surface", "param", "fit", "align"):
+        assert any(line.startswith(stage) for line in res.stdout.splitlines()), res.stdout
+    meta = read_sidecar(out)
+    assert meta["alignment"]["ventral_field"] == "sna"
+    assert meta["alignment"]["anterior_field"] == "Dfd"
+    assert meta["fit"]["point_distance"]["p95_um"] < 1.0  # nuclei lie on the synthetic surface
+    shape = read_shp3(out)
+    assert shape.lmax == 10 and "sna" in shape.fields
+
+
+def test_bench_from_points_reports_every_stage(synthetic_csv):
+    from spharm_mech.fit.bench import bench_from_points
+
+    lines = []
+    r = bench_from_points(synthetic_csv, lmax=8, baselines=False, print_line=lines.append)
+    for stage in ("surface", "parameterize", "fit", "from_points"):
+        assert r[stage]["wall_s"] > 0
+        assert r[stage]["peak_rss_mb"] >= r[stage]["import_rss_mb"] > 10
+    assert len(lines) == 5 and "peak RSS" in lines[-1]
