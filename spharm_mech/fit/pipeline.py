@@ -150,7 +150,9 @@ def fit_mesh(
     return shape, report
 
 
-def resolve_field(names: list[str], requested: str | None, candidates: tuple[str, ...], role: str):
+def resolve_field(
+    names: list[str], requested: str | None, candidates: tuple[str, ...], role: str
+) -> str | None:
     """Pick the alignment field: an explicit name (must exist), "auto", or None.
 
     "auto" takes the first candidate present, matched exactly, else
@@ -317,7 +319,14 @@ def _quiet(_: str) -> None:
     pass
 
 
-def _parameterize(verts, faces, config: ReconstructConfig, timings: dict, say: Progress):
+def _parameterize(
+    verts: NDArray[np.float64],
+    faces: NDArray[np.int64],
+    config: ReconstructConfig,
+    timings: dict,
+    say: Progress,
+):
+    """Sphere map with its progress line; refuses a map with flipped triangles."""
     from spharm_mech.parameterize import parameterize_sphere
 
     t = time.perf_counter()
