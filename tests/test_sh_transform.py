@@ -68,7 +68,7 @@ def test_evaluate_matches_dense():
 
 
 def test_grid_size_and_weights():
-    assert grid_size(36) == (111, 222)
+    assert grid_size(36) == (111, 224)  # 2·112: an FFT length with factors 2 and 7 only
     grid = SHGrid(4)
     assert grid.n_theta >= 48
     assert np.isclose(grid.solid_angle_weights.sum(), 4 * np.pi, rtol=1e-14)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+import scipy.fft
 from numpy.typing import NDArray
 
 from spharm_mech.conventions import n_coefficients
@@ -44,13 +45,14 @@ def grid_size(lmax: int, oversampling: float = DEFAULT_OVERSAMPLING) -> tuple[in
     """Number of θ and φ nodes for a series of degree ``lmax``.
 
     ``nθ = max(ceil(oversampling·(Lmax+1)), MIN_THETA_NODES)`` Gauss–Legendre
-    nodes in cos θ and ``nφ = 2·nθ`` uniform nodes in φ, which keeps the
+    nodes in cos θ and ``nφ ≥ 2·nθ`` (the next fast FFT length) uniform nodes in φ, which keeps the
     projection exact (``nθ ≥ Lmax+1``, ``nφ ≥ 2·Lmax+2``) for any oversampling ≥ 1.
     """
     if oversampling < 1.0:
         raise ValueError(f"oversampling must be >= 1, got {oversampling}")
     n_theta = max(math.ceil(oversampling * (lmax + 1)), MIN_THETA_NODES)
-    return n_theta, 2 * n_theta
+    # an FFT length with small prime factors only (222 = 2·3·37 is 3x slower than 224)
+    return n_theta, 2 * scipy.fft.next_fast_len(n_theta)
 
 
 @dataclass(frozen=True)
@@ -211,14 +213,15 @@ class SHGrid:
     def synthesize_many(
         self, coeffs: NDArray[np.float64], derivatives: tuple[str, ...]
     ) -> dict[str, NDArray[np.float64]]:
-        """Several derivatives of the same series, sharing the coefficient split."""
+        """Several derivatives of the same series, sharing the split and one stacked FFT."""
         flat, trailing = self._as_2d(coeffs)
         cos_part, sin_part = self._split(flat)
+        n_f = flat.shape[1]
+        spectra = [self._spectrum(cos_part, sin_part, d) for d in derivatives]
+        values = self._irfft(np.concatenate(spectra, axis=2))  # (nθ, nφ, D·F)
         return {
-            d: self._synthesize_split(cos_part, sin_part, d).reshape(
-                self.n_theta, self.n_phi, *trailing
-            )
-            for d in derivatives
+            d: values[:, :, i * n_f : (i + 1) * n_f].reshape(self.n_theta, self.n_phi, *trailing)
+            for i, d in enumerate(derivatives)
         }
 
     def _synthesize_flat(self, flat: NDArray, derivative: str) -> NDArray:
@@ -226,6 +229,10 @@ class SHGrid:
         return self._synthesize_split(cos_part, sin_part, derivative)
 
     def _synthesize_split(self, cos_part: NDArray, sin_part: NDArray, derivative: str) -> NDArray:
+        return self._irfft(self._spectrum(cos_part, sin_part, derivative))
+
+    def _spectrum(self, cos_part: NDArray, sin_part: NDArray, derivative: str) -> NDArray:
+        """Half-spectrum ``(nφ//2+1, nθ, F)`` over φ of one derivative of the series."""
         n_theta_d, n_phi_d = DERIVATIVES[derivative]
         table = self._legendre_table(n_theta_d)  # (K, j, L)
         a = table @ cos_part  # (K, j, F): Σ_L P̄_LK(θ_j) C_LK
@@ -236,7 +243,10 @@ class SHGrid:
         spectrum = np.zeros((n // 2 + 1, self.n_theta, a.shape[2]), dtype=complex)
         spectrum[: self.lmax + 1] = (0.5 * n) * (a - 1j * b)
         spectrum[0] = n * a[0]
-        values = np.fft.irfft(spectrum, n=n, axis=0)  # (nφ, nθ, F)
+        return spectrum
+
+    def _irfft(self, spectrum: NDArray) -> NDArray:
+        values = scipy.fft.irfft(spectrum, n=self.n_phi, axis=0)  # (nφ, nθ, F)
         return values.transpose(1, 0, 2)
 
     def analyze(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -258,7 +268,7 @@ class SHGrid:
         trailing = values.shape[2:]
         flat = values.reshape(self.n_theta, self.n_phi, -1)
         # ∮ f y_LK dΩ / 4π with ∫ f cos Kφ dφ ≈ Δφ Re X_K and ∫ f sin Kφ dφ ≈ −Δφ Im X_K
-        spectrum = np.fft.rfft(flat, axis=1)[:, : self.lmax + 1]  # (j, K, F)
+        spectrum = scipy.fft.rfft(flat, axis=1)[:, : self.lmax + 1]  # (j, K, F)
         weighted = spectrum * (self.weights * self.dphi / (4.0 * np.pi))[:, None, None]
         weighted = weighted.transpose(1, 0, 2)  # (K, j, F)
         table = self._legendre_table(0).transpose(0, 2, 1)  # (K, L, j)
@@ -282,15 +292,35 @@ class SHGrid:
         -------
         ((Lmax+1)², ...) float
         """
-        grid_values = np.asarray(grid_values, dtype=float)
-        trailing = grid_values.shape[2:]
-        flat = grid_values.reshape(self.n_theta, self.n_phi, -1)
-        spectrum = np.fft.rfft(flat, axis=1)[:, : self.lmax + 1].transpose(1, 0, 2)
-        # Σ_k g_k cos Kφ_k = Re X_K, Σ_k g_k sin Kφ_k = −Im X_K
-        ga, gb = spectrum.real, -spectrum.imag
-        ga, gb = _phi_derivative_adjoint(ga, gb, DERIVATIVES[derivative][1])
-        table = self._legendre_table(DERIVATIVES[derivative][0]).transpose(0, 2, 1)
-        return self._merge(table @ ga, table @ gb).reshape(-1, *trailing)
+        return self.synthesize_adjoint_many({derivative: grid_values})
+
+    def synthesize_adjoint_many(self, grid_values: dict[str, NDArray[np.float64]]) -> NDArray:
+        """Sum of :meth:`synthesize_adjoint` over several derivatives, with one stacked FFT.
+
+        Parameters
+        ----------
+        grid_values : dict of str to (nθ, nφ, ...) float
+            All with the same trailing shape.
+        """
+        names = list(grid_values)
+        first = np.asarray(grid_values[names[0]])
+        trailing = first.shape[2:]
+        flats = [
+            np.asarray(grid_values[d], dtype=float).reshape(self.n_theta, self.n_phi, -1)
+            for d in names
+        ]
+        n_f = flats[0].shape[2]
+        spectrum = scipy.fft.rfft(np.concatenate(flats, axis=2), axis=1)[:, : self.lmax + 1]
+        spectrum = spectrum.transpose(1, 0, 2)  # (K, j, D·F)
+        total_c = total_s = 0.0
+        for i, d in enumerate(names):
+            part = spectrum[:, :, i * n_f : (i + 1) * n_f]
+            # Σ_k g_k cos Kφ_k = Re X_K, Σ_k g_k sin Kφ_k = −Im X_K
+            ga, gb = _phi_derivative_adjoint(part.real, -part.imag, DERIVATIVES[d][1])
+            table = self._legendre_table(DERIVATIVES[d][0]).transpose(0, 2, 1)
+            total_c = total_c + table @ ga
+            total_s = total_s + table @ gb
+        return self._merge(total_c, total_s).reshape(-1, *trailing)
 
 
 def _orders(n_orders: int) -> NDArray[np.float64]:
@@ -324,29 +354,33 @@ def split_cos_sin(flat: NDArray[np.float64], lmax: int) -> tuple[NDArray, NDArra
     return cos_part, sin_part
 
 
-def evaluate(
+def evaluate_many(
     coeffs: NDArray[np.float64],
     theta: NDArray[np.float64],
     phi: NDArray[np.float64],
+    derivatives: tuple[str, ...] = ("value",),
     *,
     chunk: int = 2048,
-) -> NDArray[np.float64]:
-    """Values of an SH series at arbitrary (θ, φ), in chunks to bound memory.
+) -> dict[str, NDArray[np.float64]]:
+    """Values (and partial derivatives) of an SH series at arbitrary (θ, φ).
 
     Separable like the grid synthesis: a Legendre sum per order K, then
-    ``Σ_K a_K cos Kφ + b_K sin Kφ``; cost ``O(N·Lmax²·F)``.
+    ``Σ_K a_K cos Kφ + b_K sin Kφ``; cost ``O(N·Lmax²·F)``, memory bounded by
+    ``chunk``.
 
     Parameters
     ----------
     coeffs : (ncoef, ...) float
     theta, phi : (N,) float
         Points on the parameter sphere (radians).
+    derivatives : tuple of str
+        Names from :data:`DERIVATIVES`.
     chunk : int
-        Points per chunk (memory ~ chunk·(Lmax+1)²·8 bytes).
+        Points per chunk (memory ~ chunk·(Lmax+1)²·8 bytes per θ-derivative order).
 
     Returns
     -------
-    (N, ...) float
+    dict of str to (N, ...) float
     """
     from spharm_mech.conventions import lmax_from_count
 
@@ -357,13 +391,32 @@ def evaluate(
     theta = np.ravel(theta)
     phi = np.ravel(phi)
     orders = np.arange(lmax + 1)
-    out = np.empty((theta.size, flat.shape[1]))
+    max_theta_order = max(DERIVATIVES[d][0] for d in derivatives)
+    out = {d: np.empty((theta.size, flat.shape[1])) for d in derivatives}
     for start in range(0, theta.size, chunk):
         sl = slice(start, start + chunk)
-        (p,) = legendre(lmax, np.cos(theta[sl]), sin_theta=np.sin(theta[sl]))
-        table = p.transpose(2, 0, 1)  # (K, n, L)
-        a = table @ cos_part  # (K, n, F)
-        b = table @ sin_part
+        tables = legendre(
+            lmax, np.cos(theta[sl]), sin_theta=np.sin(theta[sl]), derivatives=max_theta_order
+        )
         mphi = (orders[:, None] * phi[sl][None, :])[..., None]
-        out[sl] = (a * np.cos(mphi) + b * np.sin(mphi)).sum(axis=0)
-    return out.reshape(theta.size, *coeffs.shape[1:])
+        cos_m, sin_m = np.cos(mphi), np.sin(mphi)
+        sums = {}
+        for d in derivatives:
+            t_order, p_order = DERIVATIVES[d]
+            if t_order not in sums:
+                table = tables[t_order].transpose(2, 0, 1)  # (K, n, L)
+                sums[t_order] = (table @ cos_part, table @ sin_part)
+            a, b = _phi_derivative(*sums[t_order], p_order)
+            out[d][sl] = (a * cos_m + b * sin_m).sum(axis=0)
+    return {d: v.reshape(theta.size, *coeffs.shape[1:]) for d, v in out.items()}
+
+
+def evaluate(
+    coeffs: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    phi: NDArray[np.float64],
+    *,
+    chunk: int = 2048,
+) -> NDArray[np.float64]:
+    """Values ``(N, ...)`` of an SH series at arbitrary (θ, φ); see :func:`evaluate_many`."""
+    return evaluate_many(coeffs, theta, phi, ("value",), chunk=chunk)["value"]

@@ -9,8 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.conventions import lmax_from_count, n_coefficients
-from spharm_mech.sh.basis import real_sh
-from spharm_mech.sh.transform import SHGrid, evaluate
+from spharm_mech.sh.transform import SHGrid, evaluate, evaluate_many
 from spharm_mech.surface.geometry import SurfaceGeometry, local_geometry, surface_geometry
 from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
 
@@ -116,7 +115,6 @@ class SHShape:
     def local_geometry_at(self, theta: NDArray, phi: NDArray) -> dict[str, NDArray[np.float64]]:
         """Normals, fundamental forms and curvatures at arbitrary (θ, φ) ``(N,)``.
 
-        Uses the dense basis in chunks (export and plotting, not hot paths).
         Points within 1e-6 rad of a pole are nudged off it, where ``S_φ`` vanishes
         (curvature is continuous there, so the error is O(1e-6)).
         """
@@ -124,15 +122,10 @@ class SHShape:
         theta = np.clip(np.ravel(theta), eps, np.pi - eps)
         phi = np.ravel(phi)
         orientation = self.geometry().orientation
-        parts = []
-        for start in range(0, theta.size, 2048):
-            sl = slice(start, start + 2048)
-            basis = real_sh(self.lmax, theta[sl], phi[sl], derivatives=2)
-            d = {k: v @ self.coeffs for k, v in basis.items()}
-            parts.append(
-                local_geometry(d["y_t"], d["y_p"], d["y_tt"], d["y_tp"], d["y_pp"], orientation)
-            )
-        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        d = evaluate_many(self.coeffs, theta, phi, ("theta", "phi", "theta2", "thetaphi", "phi2"))
+        return local_geometry(
+            d["theta"], d["phi"], d["theta2"], d["thetaphi"], d["phi2"], orientation
+        )
 
     def field_values(self, name: str, theta: NDArray, phi: NDArray) -> NDArray[np.float64]:
         """Values ``(N,)`` of field ``name`` at θ, φ ``(N,)``."""

@@ -1,0 +1,1 @@
+"""Thin-shell mechanics on SH surfaces: energy, constraints, optimisation."""

@@ -1,0 +1,81 @@
+"""Hard constraints of the shell: vitelline membrane and self-intersection checks."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spharm_mech.surface.shape import SHShape
+
+
+class VitellineMembrane:
+    """The rigid membrane: the undeformed outline offset outward by ``gap`` along its normals.
+
+    Represented as a fine triangle mesh (icosphere ``level`` in parameter space)
+    in an open3d raycasting scene for exact signed distances (positive outside).
+
+    Parameters
+    ----------
+    reference : SHShape
+        The undeformed outline (µm).
+    gap : float
+        Outward offset (µm). The original used h/2 + 5 µm (Supplementary Note 10).
+    level : int
+        Icosphere level of the membrane mesh (6 → 81,920 triangles; facet
+        sagitta ≪ 0.01 µm on an embryo).
+    """
+
+    def __init__(self, reference: SHShape, gap: float, *, level: int = 6) -> None:
+        import open3d as o3d
+
+        if gap < 0:
+            raise ValueError(f"membrane gap must be >= 0 µm, got {gap}")
+        outline = SHShape(reference.coeffs)  # geometry only: fields are not needed here
+        tri = outline.triangulate(level)
+        normals = outline.local_geometry_at(tri.theta, tri.phi)["normal"]
+        self.gap = float(gap)
+        self.verts = tri.verts + gap * normals
+        self.faces = tri.faces
+        self._scene = o3d.t.geometry.RaycastingScene()
+        self._scene.add_triangles(
+            o3d.core.Tensor(self.verts.astype(np.float32)),
+            o3d.core.Tensor(self.faces.astype(np.uint32)),
+        )
+        v = self.verts[self.faces]
+        n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+        self._face_normals = n / np.linalg.norm(n, axis=1, keepdims=True)
+
+    def signed_distance(self, points: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+        """Signed distance (µm, > 0 outside the membrane) and outward normal of the closest facet.
+
+        Parameters
+        ----------
+        points : (N, 3) float
+
+        Returns
+        -------
+        distance : (N,) float
+        normal : (N, 3) float
+        """
+        import open3d as o3d
+
+        query = o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float32))
+        closest = self._scene.compute_closest_points(query)
+        tri = closest["primitive_ids"].numpy()
+        normal = self._face_normals[tri]
+        # signed distance along the facet normal: exact for the projection onto the facet plane,
+        # float64 so sub-nm penetrations are resolved
+        offset = np.asarray(points) - closest["points"].numpy().astype(float)
+        distance = np.linalg.norm(offset, axis=1) * np.sign(np.einsum("ij,ij->i", offset, normal))
+        return distance, normal
+
+
+def self_intersects(verts: NDArray[np.float64], faces: NDArray[np.int64]) -> bool:
+    """Exact triangle–triangle self-intersection test of a closed mesh (open3d)."""
+    import open3d as o3d
+
+    mesh = o3d.geometry.TriangleMesh(
+        o3d.utility.Vector3dVector(np.asarray(verts, float)),
+        o3d.utility.Vector3iVector(np.asarray(faces, np.int32)),
+    )
+    return bool(mesh.is_self_intersecting())

@@ -1,0 +1,266 @@
+"""γ-stepped quasi-static simulation of an active shell (Methods, "Energy minimization").
+
+Preferred curvature (units 1/µm, +1/R convention):
+
+* ``curvature_mode="paper"`` (default): ``C0 = (1 − a) H0 + a · γ · C_ref`` —
+  inside the activity map a ∈ [0, 1] the preferred curvature is γ multiples
+  of a reference curvature. The paper takes C_ref from images ~10 min into
+  gastrulation; without those, ``reference_curvature=None`` uses
+  ``C_ref = −⟨H0⟩_active``: a furrow (concave, hence negative) with the
+  magnitude of the blastoderm's own mean curvature over the active region.
+* ``curvature_mode="additive"`` (the original code): ``C0 = H0 + a · γ · C_ref``.
+
+Outside the map C0 = H0 (plasticity of the passive tissue). The bending
+stiffness is ``k_b (1 + a (λ − 1))`` with λ the stiffness ratio; the in-plane
+moduli are scaled by ``1 + a (λ_s − 1)`` (λ_s = 1 by default). Passive tissue
+uses the shell's own k_b — not μ as the original did (DESIGN §6).
+
+``legacy_stiffness=True`` reproduces the original code's stiffness handling
+for comparison (clearly not the corrected model): bending modulus μ instead of
+k_b for passive tissue, a bending term 16× Eq. 4 (``k (2H − 2C0)²``), and the
+active region scaling in-plane *and* bending stiffness by the same λ.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spharm_mech.mechanics.constraints import VitellineMembrane, self_intersects
+from spharm_mech.mechanics.energy import ShellEnergy, volume
+from spharm_mech.mechanics.material import Material
+from spharm_mech.mechanics.solve import FreeCoefficients, SolverSettings, minimise
+from spharm_mech.surface.align import symmetrize
+from spharm_mech.surface.shape import SHShape
+
+
+class ConstraintViolation(RuntimeError):
+    """A simulated shape violates a hard constraint (volume, membrane, self-intersection)."""
+
+
+@dataclass
+class SimulationConfig:
+    """Parameters of a simulation (defaults: the paper's)."""
+
+    material: Material = field(default_factory=Material)
+    gamma_steps: tuple[float, ...] = (2.0, 20.0)
+    curvature_mode: str = "paper"
+    reference_curvature: float | None = None
+    stiffness_ratio: float = 20.0
+    stretch_ratio: float = 1.0
+    membrane_gap: float = 5.25  # h/2 + 5 µm (Supplementary Note 10)
+    mirror: bool = True
+    lmax_fit: int | None = None
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    intersection_level: int = 5
+    membrane_level: int = 6
+    volume_tolerance: float = 1e-6
+    membrane_tolerance: float = 0.01
+    legacy_stiffness: bool = False
+
+    def __post_init__(self) -> None:
+        if self.curvature_mode not in ("paper", "additive"):
+            raise ValueError(
+                f"curvature_mode must be 'paper' or 'additive', got {self.curvature_mode!r}"
+            )
+        if not self.gamma_steps:
+            raise ValueError("gamma_steps must not be empty")
+
+
+@dataclass
+class StepReport:
+    """What one γ step produced and how it was checked."""
+
+    gamma: float
+    energy: dict[str, float]
+    volume_error: float
+    max_membrane_penetration: float
+    self_intersecting: bool
+    evaluations: int
+    termination: str
+    converged: bool
+    wall_time: float
+    coeffs: NDArray[np.float64] = field(repr=False)
+
+    def summary(self) -> dict:
+        """JSON-ready summary (without coefficients)."""
+        out = asdict(self)
+        out.pop("coeffs")
+        return out
+
+    @property
+    def violations(self) -> list[str]:
+        """Names of violated constraints (empty when all hold)."""
+        return self._violations
+
+    _violations: list[str] = field(default_factory=list, repr=False)
+
+
+def mirror_grid_values(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Average of grid values with their sagittal mirror image (φ → −φ)."""
+    n_phi = values.shape[1]
+    return 0.5 * (values + values[:, (-np.arange(n_phi)) % n_phi])
+
+
+def preferred_curvature(
+    h0: NDArray, activity: NDArray, gamma: float, c_ref: float, mode: str
+) -> NDArray[np.float64]:
+    """C0 on the grid for activity ``a`` ∈ [0, 1] (see the module docstring)."""
+    if mode == "paper":
+        return (1.0 - activity) * h0 + activity * gamma * c_ref
+    return h0 + activity * gamma * c_ref
+
+
+def max_membrane_penetration(shape_coeffs, membrane: VitellineMembrane, level: int) -> float:
+    """Largest distance (µm) of the shell outside the membrane, on a fine triangulation."""
+    tri = SHShape(shape_coeffs).triangulate(level)
+    dist, _ = membrane.signed_distance(tri.verts)
+    return float(max(dist.max(), 0.0))
+
+
+def simulate(
+    shape: SHShape,
+    activity: NDArray[np.float64],
+    config: SimulationConfig | None = None,
+    *,
+    log: Callable[[str], None] | None = None,
+    on_step: Callable[[StepReport], None] | None = None,
+) -> list[StepReport]:
+    """Run the γ steps on a canonical shape with an activity map.
+
+    Parameters
+    ----------
+    shape : SHShape
+        Undeformed shape in the canonical frame (µm).
+    activity : (nθ, nφ) float
+        Activity a ∈ [0, 1] on the shape's default grid.
+    config : SimulationConfig
+    log : callable, optional
+        Progress lines (default: stderr).
+    on_step : callable, optional
+        Called with each checked step (e.g. to write its files at once).
+
+    Returns
+    -------
+    list of StepReport
+        One per γ step, each checked; a violation raises :class:`ConstraintViolation`
+        after ``on_step`` saw the failing step.
+    """
+    config = config or SimulationConfig()
+    log = log or (lambda line: print(line, file=sys.stderr, flush=True))
+    reference = symmetrize(shape) if config.mirror else shape
+    ref_coeffs = reference.coeffs
+    probe = ShellEnergy(ref_coeffs, config.material)
+    grid = probe.grid
+    activity = np.clip(np.asarray(activity, dtype=float), 0.0, 1.0)
+    if activity.shape != (grid.n_theta, grid.n_phi):
+        raise ValueError(
+            f"activity must be on the {grid.n_theta}x{grid.n_phi} grid, got {activity.shape}"
+        )
+    if config.mirror:
+        activity = mirror_grid_values(activity)
+    h0 = probe.reference.mean_curvature
+    weights = probe.reference.area_weights
+    if config.reference_curvature is None:
+        active_area = float(np.sum(weights * activity))
+        c_ref = -float(np.sum(weights * activity * h0)) / max(active_area, 1e-300)
+    else:
+        c_ref = float(config.reference_curvature)
+    target_volume = volume(ref_coeffs, grid, probe.orientation, gradient=False)[0]
+    log(
+        f"simulate: L={reference.lmax}, grid {grid.n_theta}x{grid.n_phi}, mirror={config.mirror}, "
+        f"active area {float(np.sum(weights * activity)):.0f} um^2, C_ref={c_ref:.4g} 1/um, "
+        f"membrane gap {config.membrane_gap} um"
+    )
+    t0 = time.perf_counter()
+    membrane = VitellineMembrane(reference, config.membrane_gap, level=config.membrane_level)
+    log(f"simulate: membrane built in {time.perf_counter() - t0:.1f}s")
+    free = FreeCoefficients(ref_coeffs, lmax_fit=config.lmax_fit, mirror=config.mirror)
+    start = free.base.copy()
+    reports = []
+    for gamma in config.gamma_steps:
+        energy = ShellEnergy(
+            ref_coeffs,
+            config.material,
+            preferred_curvature=preferred_curvature(
+                h0, activity, gamma, c_ref, config.curvature_mode
+            ),
+            bending_scale=1.0 + activity * (config.stiffness_ratio - 1.0),
+            stretch_scale=1.0 + activity * (config.stretch_ratio - 1.0),
+            grid=grid,
+        )
+        result = minimise(
+            energy,
+            free,
+            start,
+            target_volume=target_volume,
+            membrane=membrane,
+            settings=config.solver,
+            label=f"gamma={gamma:g}",
+            log=log,
+        )
+        penetration = max_membrane_penetration(result.coeffs, membrane, config.membrane_level)
+        tri = SHShape(result.coeffs).triangulate(config.intersection_level)
+        intersecting = self_intersects(tri.verts, tri.faces)
+        report = StepReport(
+            gamma=float(gamma),
+            energy=result.energy,
+            volume_error=result.volume_error,
+            max_membrane_penetration=penetration,
+            self_intersecting=intersecting,
+            evaluations=result.evaluations,
+            termination=result.termination,
+            converged=result.converged,
+            wall_time=result.wall_time,
+            coeffs=result.coeffs,
+        )
+        violations = []
+        if result.volume_error > config.volume_tolerance:
+            violations.append(f"volume error {result.volume_error:.2e} > {config.volume_tolerance}")
+        if penetration > config.membrane_tolerance:
+            violations.append(
+                f"membrane penetration {penetration:.3f} um > {config.membrane_tolerance}"
+            )
+        if intersecting:
+            violations.append("self-intersecting shell")
+        if not result.converged:
+            violations.append(f"optimiser did not converge ({result.termination})")
+        report._violations = violations
+        log(
+            f"gamma={gamma:g}: E={result.energy['total']:.6e} (strain {result.energy['strain']:.4e}, "
+            f"bending {result.energy['bending']:.4e}), |dV|/V={result.volume_error:.1e}, "
+            f"membrane {penetration:.4f} um, self-intersecting={intersecting}, "
+            f"{result.evaluations} evals, {result.termination}, {result.wall_time:.1f}s"
+        )
+        reports.append(report)
+        if on_step is not None:
+            on_step(report)
+        if violations:
+            raise ConstraintViolation(f"gamma={gamma:g}: " + "; ".join(violations))
+        start = result.coeffs
+    return reports
+
+
+def write_step(report: StepReport, reference: SHShape, out_dir: Path, index: int) -> Path:
+    """Write one step's shape (``.shp3`` + sidecar) and its ``summary.json``."""
+    from spharm_mech.io.shp3 import _atomic_write, write_shp3
+
+    out_dir = Path(out_dir)
+    step_dir = out_dir / f"step{index:02d}_gamma{report.gamma:g}"
+    step_dir.mkdir(parents=True, exist_ok=True)
+    meta = dict(reference.metadata)
+    meta["simulation_step"] = report.summary()
+    status = "ok" if not report.violations else "violated"
+    shape = SHShape(report.coeffs, reference.fields, meta)
+    name = "shape.shp3" if status == "ok" else "shape_VIOLATED.shp3"
+    write_shp3(shape, step_dir / name)
+    summary = {**report.summary(), "status": status, "violations": report.violations}
+    _atomic_write(step_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    return step_dir

@@ -1,0 +1,206 @@
+"""Shell mechanics: closed-form densities, gradients vs finite differences, vesicle minima."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from spharm_mech.conventions import coefficient_index
+from spharm_mech.mechanics.constraints import VitellineMembrane
+from spharm_mech.mechanics.energy import (
+    ShellEnergy,
+    area,
+    neo_hookean_density,
+    stretch_invariants,
+    volume,
+)
+from spharm_mech.mechanics.material import Material
+from spharm_mech.mechanics.simulate import max_membrane_penetration
+from spharm_mech.mechanics.solve import FreeCoefficients, SolverSettings, minimise
+from spharm_mech.surface.shape import SHShape
+from spharm_mech.synthetic.embryo import egg_outline
+
+MATERIAL = Material()
+
+
+def _tangent_frames(rng, n=20):
+    """Random undeformed tangent pairs T0 (n, 3, 2) in random planes, with their plane bases."""
+    q, _ = np.linalg.qr(rng.normal(size=(n, 3, 3)))
+    coeffs = rng.normal(size=(n, 2, 2)) + 2 * np.eye(2)
+    return q, q[:, :, :2] @ coeffs
+
+
+def _first_form(t):
+    """E, F, G of tangent pairs (n, 3, 2)."""
+    a, b = t[:, :, 0], t[:, :, 1]
+    return np.einsum("nk,nk->n", a, a), np.einsum("nk,nk->n", a, b), np.einsum("nk,nk->n", b, b)
+
+
+@pytest.mark.parametrize("stretch", [1.0, 1.1, 1.7])
+def test_pure_shear_density_closed_form(stretch):
+    rng = np.random.default_rng(0)
+    q, t0 = _tangent_frames(rng)
+    # deformation: stretches (λ, 1/λ) along two orthogonal in-plane directions, identity normal
+    angle = rng.uniform(0, np.pi, len(q))
+    c, s = np.cos(angle), np.sin(angle)
+    d1 = q[:, :, 0] * c[:, None] + q[:, :, 1] * s[:, None]
+    d2 = -q[:, :, 0] * s[:, None] + q[:, :, 1] * c[:, None]
+    m = (
+        stretch * np.einsum("ni,nj->nij", d1, d1)
+        + np.einsum("ni,nj->nij", d2, d2) / stretch
+        + np.einsum("ni,nj->nij", q[:, :, 2], q[:, :, 2])
+    )
+    t = m @ t0
+    trace, jac = stretch_invariants(*_first_form(t), *_first_form(t0))
+    density = neo_hookean_density(trace, jac, MATERIAL.shear_modulus, MATERIAL.bulk_modulus)
+    expected = MATERIAL.shear_modulus / 2 * (stretch**2 + stretch**-2 - 2)
+    np.testing.assert_allclose(density, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_equibiaxial_density_closed_form():
+    rng = np.random.default_rng(1)
+    _, t0 = _tangent_frames(rng)
+    lam = 1.3
+    trace, jac = stretch_invariants(*_first_form(lam * t0), *_first_form(t0))
+    mu, k = MATERIAL.shear_modulus, MATERIAL.bulk_modulus
+    i1 = lam ** (-4 / 3) * (2 * lam**2 + 1)
+    expected = mu / 2 * (i1 - 3) + k / 2 * (lam**2 - 1) ** 2
+    np.testing.assert_allclose(neo_hookean_density(trace, jac, mu, k), expected, rtol=1e-12)
+
+
+def test_material_moduli_from_paper_parameters():
+    m = Material(100.0, 0.45, 0.5)
+    assert m.shear_modulus == pytest.approx(100 / 2.9)
+    assert m.bulk_modulus == pytest.approx(100 / 0.3)
+    assert m.bending_modulus == pytest.approx(100 * 0.125 / (12 * (1 - 0.2025)))
+
+
+@pytest.fixture(scope="module")
+def egg():
+    return egg_outline(8)
+
+
+def _energies(egg):
+    plain = ShellEnergy(egg, MATERIAL)
+    h0 = plain.reference.mean_curvature
+    active = (plain.reference.position[..., 2] < -50).astype(float)
+    activated = ShellEnergy(
+        egg,
+        MATERIAL,
+        preferred_curvature=h0 - 0.05 * active,
+        bending_scale=1 + 19 * active,
+        stretch_scale=1 + active,
+    )
+    return {"plain": plain, "active": activated}
+
+
+@pytest.mark.parametrize("which", ["plain", "active"])
+@pytest.mark.parametrize("mirror", [False, True])
+def test_gradient_matches_finite_differences(egg, which, mirror):
+    energy = _energies(egg)[which]
+    free = FreeCoefficients(egg, mirror=mirror)
+    rng = np.random.default_rng(3)
+    x = free.free(egg) + rng.normal(scale=0.3, size=free.size) / (1 + np.arange(free.size) / 10)
+    grad = free.restrict(energy(free.full(x)).gradient)
+    for _ in range(4):
+        direction = rng.normal(size=free.size)
+        h = 1e-5
+        fd = (
+            energy(free.full(x + h * direction), False).total
+            - energy(free.full(x - h * direction), False).total
+        ) / (2 * h)
+        analytic = grad @ direction
+        assert abs(fd - analytic) <= 1e-6 * abs(analytic)
+
+
+def test_volume_and_area_gradients(egg):
+    energy = ShellEnergy(egg, MATERIAL)
+    rng = np.random.default_rng(4)
+    c = egg + rng.normal(scale=0.5, size=egg.shape) / (1 + np.arange(egg.shape[0]))[:, None]
+    for func in (
+        lambda q, g=True: volume(q, energy.grid, energy.orientation, g),
+        lambda q, g=True: area(q, energy.grid, g),
+    ):
+        value, grad = func(c)
+        direction = rng.normal(size=c.shape)
+        fd = (func(c + 1e-4 * direction, False)[0] - func(c - 1e-4 * direction, False)[0]) / 2e-4
+        assert abs(fd - np.sum(grad * direction)) <= 1e-7 * abs(fd)
+    assert volume(egg, energy.grid, energy.orientation, False)[0] == pytest.approx(
+        SHShape(egg).measure()["volume"], rel=1e-12
+    )
+
+
+def test_undeformed_shape_is_a_minimum_that_stays_put(egg):
+    energy = ShellEnergy(egg, MATERIAL)
+    terms = energy(egg)
+    scale = MATERIAL.shear_modulus * MATERIAL.thickness * energy.reference.area
+    assert abs(terms.total) < 1e-12 * scale
+    assert np.abs(terms.gradient).max() < 1e-9 * scale / 100.0
+    free = FreeCoefficients(egg)
+    result = minimise(
+        energy,
+        free,
+        egg,
+        target_volume=energy.reference.volume,
+        settings=SolverSettings(progress_interval=0),
+    )
+    assert np.abs(result.coeffs - egg).max() < 1e-6
+    assert result.volume_error < 1e-9
+
+
+def _prolate(lmax, elongation):
+    c = np.zeros(((lmax + 1) ** 2, 3))
+    c[coefficient_index(1, 1), 0] = c[coefficient_index(1, -1), 1] = 1 / np.sqrt(3)
+    c[coefficient_index(1, 0), 2] = elongation / np.sqrt(3)
+    return c
+
+
+@pytest.mark.parametrize(("reduced_volume", "expected"), [(0.9, 1.1896), (0.8, 1.3874)])
+def test_vesicle_prolate_minimum(reduced_volume, expected):
+    """Bending only, C0 = 0, fixed area and volume (DESIGN §7, independent axisymmetric solver)."""
+    lmax = 10
+    elong = brentq(
+        lambda e: SHShape(_prolate(lmax, e)).measure()["reduced_volume"] - reduced_volume,
+        1.0001,
+        5.0,
+    )
+    start = _prolate(lmax, elong)
+    rng = np.random.default_rng(0)
+    start[4:] += (
+        rng.normal(scale=0.01, size=start[4:].shape) / (1 + np.arange(4, start.shape[0]))[:, None]
+    )
+    m0 = SHShape(start).measure()
+    grid_shape = SHShape(start).grid()
+    energy = ShellEnergy(
+        start,
+        MATERIAL,
+        include_strain=False,
+        preferred_curvature=np.zeros((grid_shape.n_theta, grid_shape.n_phi)),
+    )
+    result = minimise(
+        energy,
+        FreeCoefficients(start),
+        start,
+        target_volume=m0["volume"],
+        target_area=m0["area"],
+        settings=SolverSettings(progress_interval=0),
+    )
+    m = SHShape(result.coeffs).measure()
+    assert result.converged, result.termination
+    assert m["reduced_volume"] == pytest.approx(m0["reduced_volume"], rel=1e-8)
+    # (κ/2)∮(2H)² dA / 8πκ = ∮H² dA / 4π
+    assert m["willmore"] == pytest.approx(expected, rel=5e-3)
+    assert m["willmore"] < m0["willmore"]
+
+
+def test_membrane_penetration_of_a_grown_sphere():
+    r, gap = 50.0, 5.0
+    sphere = np.zeros((4, 3))
+    sphere[coefficient_index(1, 1), 0] = sphere[coefficient_index(1, -1), 1] = r / np.sqrt(3)
+    sphere[coefficient_index(1, 0), 2] = r / np.sqrt(3)
+    membrane = VitellineMembrane(SHShape(sphere), gap, level=5)
+    inside = max_membrane_penetration(sphere * (r + 0.5 * gap) / r, membrane, 5)
+    outside = max_membrane_penetration(sphere * (r + 2 * gap) / r, membrane, 5)
+    assert inside == 0.0
+    assert outside == pytest.approx(gap, abs=0.05)  # facet sagitta of the level-5 membrane
