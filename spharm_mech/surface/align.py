@@ -154,13 +154,26 @@ def canonical_alignment(
     flip[_AXIS["y"]] = flip[_AXIS["x"]] * flip[_AXIS["z"]]  # keep a proper rotation
     rotation = np.diag(flip) @ rotation
     posed = transform_object(posed, np.diag(flip))
+    if ventral_field is not None:
+        # the L = 1 minor axes of a near-round cross-section are ill-defined: take the roll
+        # about the a-p axis from the pattern, so the ventral midline lies in the plane y = 0
+        c = _field_centroid(posed, ventral_field)
+        roll = np.arctan2(c[_AXIS["y"]], -c[_AXIS["z"]])
+        cr, sr = np.cos(roll), np.sin(roll)
+        roll_matrix = np.array([[1.0, 0.0, 0.0], [0.0, cr, sr], [0.0, -sr, cr]])
+        rotation = roll_matrix @ rotation
+        posed = transform_object(posed, roll_matrix)
     aligned, parameter_rotation = _reparameterise_to_diagonal(posed, return_rotation=True)
     aligned.metadata["frame"] = dict(CANONICAL_AXES)
     aligned.metadata["frame_note"] = (
         "canonical (x a-p, y l-r, z d-v); "
         + ("anterior at -x" if anterior_field else "a-p sign from third moment")
         + ", "
-        + ("ventral at -z" if ventral_field else "d-v sign from third moment")
+        + (
+            "ventral midline at -z in the plane y = 0"
+            if ventral_field
+            else "d-v axis from L=1, sign from third moment"
+        )
     )
     transform = {
         "rotation": rotation,
@@ -172,19 +185,18 @@ def canonical_alignment(
 
 
 def _reparameterise_to_diagonal(shape: SHShape, return_rotation: bool = False):
-    """Rotate parameters so the L = 1 matrix becomes ``x = a u_z, y = b u_y, z = c u_x``.
-
-    The object must already have its principal axes on the frame axes.
-    """
+    """Rotate parameters so the L = 1 matrix is closest to ``x = a u_z, y = b u_y, z = c u_x``."""
     m = first_order_matrix(shape.coeffs)
     # object axis i is driven by parameter direction m[i] / |m[i]|; send it to its canonical u axis
-    # the rows of M are orthogonal once the principal axes are on the frame axes, so sending
-    # each row's direction to its canonical parameter axis makes M diagonal (up to placement).
+    # orthogonal Procrustes: the parameter rotation q that brings M q closest to the canonical
+    # pattern (x ↔ u_z, y ↔ u_y, z ↔ u_x). When the principal axes are on the frame axes this
+    # diagonalises M exactly; after a roll fixed by a field it is the best rigid compromise.
     # q may be improper (the canonical parameterisation is left-handed); normals do not care.
-    q = np.zeros((3, 3))
+    pattern = np.zeros((3, 3))
     for axis, param_axis in CANONICAL_PARAMETER_AXIS.items():
-        row = m[_AXIS[axis]]
-        q[:, param_axis] = row / np.linalg.norm(row)
+        pattern[_AXIS[axis], param_axis] = 1.0
+    u, _, vt = np.linalg.svd(m.T @ pattern)
+    q = u @ vt
     out = rotate_parameters(shape, q)
     return (out, q) if return_rotation else out
 
