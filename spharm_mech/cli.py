@@ -155,6 +155,17 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.simulate import simulate_shape
+
+    summary = simulate_shape(args.shape, args.output, config_path=args.config)
+    if summary["status"] != "ok":
+        print(f"spharm-mech: error: {args.shape}: {summary['error']}", file=sys.stderr)
+        return 3
+    print(f"simulation: {len(summary['steps'])} steps in {args.output}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from spharm_mech.bench import run_benchmarks
 
@@ -304,6 +315,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--level", type=int, default=4, help="icosphere level of the 3D view")
     p.set_defaults(func=_cmd_plot)
+
+    p = sub.add_parser("simulate", help="gamma-stepped shell mechanics of a canonical shape")
+    p.add_argument("shape", type=Path, help="canonical .shp3 with the genes the events need")
+    p.add_argument("--config", type=Path, help="simulation YAML (default: the paper's VFI run)")
+    p.add_argument("-o", "--output", required=True, type=Path, help="output folder")
+    p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("bench", help="benchmarks against in-process baselines, as ratios")
     p.add_argument(

@@ -110,13 +110,8 @@ def test_bdtnp_genes_in_the_canonical_frame(bdtnp):
     assert rot[2, 2] > 0.9  # same d-v direction (the round cross-section allows a roll)
 
 
-@pytest.mark.xfail(
-    reason="canonical_alignment takes d-v from the L=1 minor axes, which are ill-defined for "
-    "the BDTNP's round cross-section (singular values 96.8 vs 95.6 um); the ventral field only "
-    "picks axis and sign, so sna sits ~16 deg off the sagittal plane y = 0 (atlas: 0.3 deg)",
-    strict=False,
-)
 def test_bdtnp_ventral_midline_on_the_sagittal_plane(bdtnp):
+    """The ventral field sets the roll about a-p: sna lies on y = 0 (atlas: 0.3 deg off)."""
     c = _centroid(bdtnp[1].shape, "sna")
     assert abs(np.degrees(np.arctan2(c[1], -c[2]))) < 5.0
 

@@ -185,6 +185,13 @@ def simulate(
     free = FreeCoefficients(ref_coeffs, lmax_fit=config.lmax_fit, mirror=config.mirror)
     start = free.base.copy()
     reports = []
+    bending_scale = 1.0 + activity * (config.stiffness_ratio - 1.0)
+    stretch_scale = 1.0 + activity * (config.stretch_ratio - 1.0)
+    if config.legacy_stiffness:
+        # the original: passive bending modulus μ (not k_b), term 16× Eq. 4, and λ on both
+        legacy_factor = 16.0 * config.material.shear_modulus / config.material.bending_modulus
+        bending_scale = bending_scale * legacy_factor
+        stretch_scale = 1.0 + activity * (config.stiffness_ratio - 1.0)
     for gamma in config.gamma_steps:
         energy = ShellEnergy(
             ref_coeffs,
@@ -192,8 +199,8 @@ def simulate(
             preferred_curvature=preferred_curvature(
                 h0, activity, gamma, c_ref, config.curvature_mode
             ),
-            bending_scale=1.0 + activity * (config.stiffness_ratio - 1.0),
-            stretch_scale=1.0 + activity * (config.stretch_ratio - 1.0),
+            bending_scale=bending_scale,
+            stretch_scale=stretch_scale,
             grid=grid,
         )
         result = minimise(
@@ -234,8 +241,9 @@ def simulate(
             violations.append(f"optimiser did not converge ({result.termination})")
         report._violations = violations
         log(
-            f"gamma={gamma:g}: E={result.energy['total']:.6e} (strain {result.energy['strain']:.4e}, "
-            f"bending {result.energy['bending']:.4e}), |dV|/V={result.volume_error:.1e}, "
+            f"gamma={gamma:g}: E={result.energy['total']:.6e} "
+            f"(strain {result.energy['strain']:.4e}, bending {result.energy['bending']:.4e}), "
+            f"|dV|/V={result.volume_error:.1e}, "
             f"membrane {penetration:.4f} um, self-intersecting={intersecting}, "
             f"{result.evaluations} evals, {result.termination}, {result.wall_time:.1f}s"
         )

@@ -118,6 +118,10 @@ class SolverSettings:
         Budget in seconds; reaching it is reported as *not converged*.
     progress_interval : float
         Seconds between progress lines (0 = silent).
+    precondition : bool
+        Rescale the free coefficients degree by degree with the energy's curvature
+        along each degree (gradient methods only): bending stiffness grows like L⁴,
+        so unscaled L-BFGS crawls through the high degrees.
     """
 
     algorithm: str = "LD_LBFGS"
@@ -127,6 +131,7 @@ class SolverSettings:
     max_evaluations: int = 50000
     max_time: float = 1800.0
     progress_interval: float = 5.0
+    precondition: bool = True
 
 
 @dataclass
@@ -216,7 +221,8 @@ def minimise(
     state = {"evals": 0, "last": time.perf_counter(), "best": np.inf, "history": []}
     t0 = time.perf_counter()
 
-    def objective(x, grad):
+    def objective(y, grad):
+        x = y * scale
         coeffs = free.full(x)
         terms = energy(coeffs, gradient=grad.size > 0)
         if not np.isfinite(terms.total):
@@ -224,7 +230,7 @@ def minimise(
             raise nlopt.ForcedStop("non-finite energy")
         state["x"] = x.copy()
         if grad.size > 0:
-            grad[:] = free.restrict(terms.gradient)
+            grad[:] = free.restrict(terms.gradient) * scale
         state["evals"] += 1
         state["best"] = min(state["best"], terms.total)
         now = time.perf_counter()
@@ -244,27 +250,33 @@ def minimise(
     # the energy scale; scale the constraints so a 0.1 % volume error (or a 0.1 µm membrane
     # penetration over 1 % of the area) costs about the starting energy instead.
     f0 = max(abs(energy(start, gradient=False).total), 1e-3)
+    scale = np.ones(n)
+    if settings.precondition and not derivative_free:
+        scale = degree_scaling(energy, free, start)
     eq_scale = 1e3 * np.sqrt(f0 / 5.0)
     membrane_scale = 1e6 * np.sqrt(f0 / 5.0)
 
-    def volume_constraint(x, grad):
+    def volume_constraint(y, grad):
+        x = y * scale
         vol, g = volume(free.full(x), grid, orientation, gradient=grad.size > 0)
         if grad.size > 0:
-            grad[:] = free.restrict(g) * (eq_scale / target_volume)
+            grad[:] = free.restrict(g) * (eq_scale / target_volume) * scale
         return eq_scale * (vol - target_volume) / target_volume
 
-    def area_constraint(x, grad):
+    def area_constraint(y, grad):
+        x = y * scale
         value, g = area(free.full(x), grid, gradient=grad.size > 0)
         if grad.size > 0:
-            grad[:] = free.restrict(g) * (eq_scale / target_area)
+            grad[:] = free.restrict(g) * (eq_scale / target_area) * scale
         return eq_scale * (value - target_area) / target_area
 
-    def membrane_constraint(x, grad):
+    def membrane_constraint(y, grad):
+        x = y * scale
         value, g, _ = _membrane_penalty(
             membrane, grid, free.full(x), reference_positions, ref_area, margin=0.002
         )
         if grad.size > 0:
-            grad[:] = free.restrict(g) * membrane_scale
+            grad[:] = free.restrict(g) * membrane_scale * scale
         return value * membrane_scale
 
     if settings.algorithm == "LD_SLSQP":
@@ -289,12 +301,12 @@ def minimise(
     outer.set_maxeval(settings.max_evaluations)
     outer.set_maxtime(settings.max_time)
     if derivative_free:
-        scale = np.maximum(np.abs(free.free(start)), 1e-2)
-        outer.set_initial_step(0.01 * scale)
+        step = np.maximum(np.abs(free.free(start)), 1e-2)
+        outer.set_initial_step(0.01 * step / scale)
     x = free.free(start)
     state["x"] = x.copy()
     try:
-        x = outer.optimize(x)
+        x = outer.optimize(x / scale) * scale
         code = outer.last_optimize_result()
     except nlopt.RoundoffLimited:
         code, x = -4, state["x"]
@@ -321,6 +333,36 @@ def minimise(
         wall_time=time.perf_counter() - t0,
         history=state["history"],
     )
+
+
+def degree_scaling(
+    energy: ShellEnergy, free: FreeCoefficients, start: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Per-degree variable scale ``1/sqrt(h_L)`` from the energy's curvature along each degree.
+
+    ``h_L = dᵀ H d / |d|²`` for a random direction d restricted to degree L, from a central
+    difference of the analytic gradient (two gradients per degree, once per solve).
+    """
+    lmax = energy.lmax
+    degree, _ = degree_order(lmax)
+    free_degree = np.repeat(degree[:, None], 3, axis=1)[free.mask]
+    rng = np.random.default_rng(0)
+    x0 = free.free(start)
+    curvature = np.ones(lmax + 1)
+    h = 1e-3 * max(np.abs(x0).max(), 1.0)
+    for L in range(1, lmax + 1):
+        sel = free_degree == L
+        if not sel.any():
+            continue
+        d = np.zeros_like(x0)
+        d[sel] = rng.normal(size=sel.sum())
+        d /= np.linalg.norm(d)
+        g_plus = free.restrict(energy(free.full(x0 + h * d)).gradient)
+        g_minus = free.restrict(energy(free.full(x0 - h * d)).gradient)
+        curvature[L] = abs(d @ (g_plus - g_minus)) / (2.0 * h)
+    curvature = np.maximum(curvature, 1e-12 * curvature.max())
+    scale = 1.0 / np.sqrt(curvature[free_degree])
+    return scale / scale.max()
 
 
 def polish_equalities(

@@ -1,0 +1,24 @@
+# Shell mechanics: the paper's VFI run (Methods, "Model parameters"; DESIGN §5).
+material:
+  young_modulus: 100.0     # E (Pa)
+  poisson_ratio: 0.45      # nu
+  thickness: 0.5           # h (um)
+gamma_steps: [2.0, 20.0]   # preferred-curvature multiples, each a full optimisation
+curvature_mode: paper      # paper: C0 = (1-a) H0 + a*gamma*C_ref ; additive: C0 = H0 + a*gamma*C_ref
+reference_curvature: null  # C_ref (1/um); null = -(mean undeformed H over the active region)
+stiffness_ratio: 20.0      # bending stiffness multiplier in the active region (lambda)
+stretch_ratio: 1.0         # in-plane stiffness multiplier in the active region
+membrane_gap: 5.25         # vitelline membrane offset (um): h/2 + 5 um
+mirror: true               # sagittal mirror symmetry (about 40 % fewer unknowns)
+lmax_fit: null             # highest free degree (null = the shape's Lmax)
+legacy_stiffness: false    # true = the original code's stiffness handling (for comparison only)
+solver:
+  algorithm: LD_LBFGS      # inside NLopt's augmented Lagrangian; LN_SBPLX = SubPlex (original)
+  ftol_rel: 1.0e-10
+  xtol_rel: 1.0e-9
+  max_evaluations: 50000
+  max_time: 1800.0
+events:
+  - name: vf
+    kind: dorsal_band      # dl^alpha * exp(-hkb) > eps, eps set for an 8-cell-wide band
+    band_cells: 8
