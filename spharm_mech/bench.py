@@ -108,4 +108,12 @@ def run_benchmarks(stages: list[str], print_line: Callable[[str], None] = print)
             results["reconstruct"] = bench_from_points(
                 bdtnp / "geometry.txt", bdtnp / "dge.txt", print_line=print_line
             )
+    if "mechanics" in stages:
+        original = DATA_DIR / "spharm_mech_original" / "vfi_result.shp3"
+        if not original.is_file():
+            print_line(f"mechanics: skipped, {original} not found")
+        else:
+            from spharm_mech.mechanics.bench import bench_mechanics
+
+            results["mechanics"] = bench_mechanics(DATA_DIR, print_line=print_line)
     return results

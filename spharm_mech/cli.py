@@ -167,6 +167,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    import os
+
+    # one BLAS thread: the targets are per core, and threaded BLAS on a shared 2-core
+    # machine adds noise, not speed, to these small products
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     from spharm_mech.bench import run_benchmarks
 
     run_benchmarks(args.stage)
@@ -327,7 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--stage",
         nargs="+",
         default=["sh"],
-        choices=["sh", "reconstruct"],
+        choices=["sh", "reconstruct", "mechanics"],
         help="which benchmarks to run",
     )
     p.set_defaults(func=_cmd_bench)

@@ -251,7 +251,9 @@ def simulate(
         if on_step is not None:
             on_step(report)
         if violations:
-            raise ConstraintViolation(f"gamma={gamma:g}: " + "; ".join(violations))
+            error = ConstraintViolation(f"gamma={gamma:g}: " + "; ".join(violations))
+            error.reports = reports  # what was computed stays available to the caller
+            raise error
         start = result.coeffs
     return reports
 

@@ -29,6 +29,10 @@ from spharm_mech.mechanics.energy import ShellEnergy, area, pull_back, volume
 from spharm_mech.sh.basis import degree_order
 from spharm_mech.surface.align import mirror_mask
 
+#: Grid points are kept this far (µm) inside the membrane so the surface between them,
+#: checked on a finer triangulation, stays within the 0.01 µm tolerance.
+MEMBRANE_MARGIN = 0.05
+
 _RESULT_NAMES = {
     1: "success",
     2: "stopval reached",
@@ -118,6 +122,8 @@ class SolverSettings:
         Budget in seconds; reaching it is reported as *not converged*.
     progress_interval : float
         Seconds between progress lines (0 = silent).
+    restarts : int
+        How often to restart after an NLopt failure or roundoff stop.
     precondition : bool
         Rescale the free coefficients degree by degree with the energy's curvature
         along each degree (gradient methods only): bending stiffness grows like L⁴,
@@ -132,6 +138,7 @@ class SolverSettings:
     max_time: float = 1800.0
     progress_interval: float = 5.0
     precondition: bool = True
+    restarts: int = 2
 
 
 @dataclass
@@ -273,7 +280,7 @@ def minimise(
     def membrane_constraint(y, grad):
         x = y * scale
         value, g, _ = _membrane_penalty(
-            membrane, grid, free.full(x), reference_positions, ref_area, margin=0.002
+            membrane, grid, free.full(x), reference_positions, ref_area, margin=MEMBRANE_MARGIN
         )
         if grad.size > 0:
             grad[:] = free.restrict(g) * membrane_scale * scale
@@ -305,24 +312,35 @@ def minimise(
         outer.set_initial_step(0.01 * step / scale)
     x = free.free(start)
     state["x"] = x.copy()
-    try:
-        x = outer.optimize(x / scale) * scale
-        code = outer.last_optimize_result()
-    except nlopt.RoundoffLimited:
-        code, x = -4, state["x"]
-    except nlopt.ForcedStop:
-        code, x = -5, state["x"]
-    except Exception as exc:  # NLopt's generic failure (nlopt.runtime_error): keep the iterate
-        log(f"{label} NLopt stopped: {type(exc).__name__}: {exc}")
-        code, x = -1, state["x"]
+    attempts = []
+    for _ in range(1 + settings.restarts):
+        try:
+            x = outer.optimize(x / scale) * scale
+            code = outer.last_optimize_result()
+        except nlopt.RoundoffLimited:
+            code, x = -4, state["x"]
+        except nlopt.ForcedStop:
+            code, x = -5, state["x"]
+        except Exception as exc:  # NLopt's generic failure (nlopt.runtime_error): keep the iterate
+            log(f"{label} NLopt stopped: {type(exc).__name__}: {exc}")
+            code, x = -1, state["x"]
+        attempts.append(_RESULT_NAMES.get(code, str(code)))
+        budget_left = state["evals"] < settings.max_evaluations and (
+            time.perf_counter() - t0 < settings.max_time
+        )
+        if code not in (-1, -4) or not budget_left:
+            break
+        # a line-search failure of the inner L-BFGS: restart it (fresh Hessian memory and
+        # multipliers) from the last iterate rather than report a half-finished solve
+        log(f"{label} restarting after '{attempts[-1]}' at evaluation {state['evals']}")
     targets = [(lambda c, g=True: volume(c, grid, orientation, g), target_volume)]
     if target_area is not None:
         targets.append((lambda c, g=True: area(c, grid, g), target_area))
     coeffs = polish_equalities(free, free.full(x), targets)
     terms = energy(coeffs, gradient=False)
     vol = volume(coeffs, grid, orientation, gradient=False)[0]
-    termination = _RESULT_NAMES.get(code, str(code))
-    converged = code in (1, 3, 4) or (code == -4 and not derivative_free)
+    termination = " -> ".join(attempts)
+    converged = code in (1, 3, 4)
     return StepResult(
         coeffs=coeffs,
         energy={"total": terms.total, "strain": terms.strain, "bending": terms.bending},

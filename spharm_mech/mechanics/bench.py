@@ -1,0 +1,117 @@
+"""Mechanics benchmark: energy+gradient cost, the full VFI run, and SubPlex on the same problem.
+
+Runs on the original's ``vfi_result.shp3`` (the BDTNP embryo) in the canonical
+pose with mirror symmetry, L = 36, the paper's dorsal-band map and γ steps
+2, 20. The original needed ~0.15 s per gradient-free evaluation at L = 32 and
+3 h for an unconverged run (DESIGN §8); those are quoted, not re-run.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ORIGINAL_SECONDS_PER_EVALUATION = 0.15  # DESIGN §8, L = 32, no gradient
+
+
+def vfi_problem(data_dir: Path, lmax: int = 36):
+    """Canonical, symmetrised BDTNP embryo and its dorsal-band activity on the default grid."""
+    from spharm_mech.activity import activity_map, ventral_furrow_event
+    from spharm_mech.io.shp3 import read_shp3
+    from spharm_mech.surface.align import canonical_alignment
+
+    shape = read_shp3(Path(data_dir) / "spharm_mech_original" / "vfi_result.shp3")
+    shape, _ = canonical_alignment(shape, ventral_field="sna__6", anterior_field="Dfd__6")
+    shape = shape.truncate(lmax)
+    activity = activity_map(shape, ventral_furrow_event(), grid=shape.grid()).values_grid
+    return shape, activity
+
+
+def bench_mechanics(
+    data_dir: Path,
+    *,
+    lmax: int = 36,
+    full_run: bool = True,
+    sbplx_factor: float = 10.0,
+    print_line: Callable[[str], None] = print,
+) -> dict:
+    """Time energy+gradient, the two-step gradient-based run, and LN_SBPLX with a time budget.
+
+    Parameters
+    ----------
+    data_dir : Path
+        The shared data folder (with ``spharm_mech_original/vfi_result.shp3``).
+    full_run : bool
+        Also run the full two-step simulation (minutes).
+    sbplx_factor : float
+        LN_SBPLX gets this multiple of the gradient run's wall time (0 = skip).
+    """
+    from spharm_mech.bench import median_time
+    from spharm_mech.mechanics.energy import ShellEnergy
+    from spharm_mech.mechanics.material import Material
+    from spharm_mech.mechanics.simulate import SimulationConfig, simulate
+    from spharm_mech.mechanics.solve import SolverSettings
+
+    shape, activity = vfi_problem(data_dir, lmax)
+    energy = ShellEnergy(shape.coeffs, Material(), bending_scale=1.0 + 19.0 * activity)
+    rng = np.random.default_rng(0)
+    perturbed = shape.coeffs + rng.normal(scale=0.05, size=shape.coeffs.shape)
+    per_eval = median_time(lambda: energy(perturbed), repeats=21)
+    out = {
+        "lmax": lmax,
+        "grid": [energy.grid.n_theta, energy.grid.n_phi],
+        "energy_gradient_s": per_eval,
+        "speedup_vs_original_eval": ORIGINAL_SECONDS_PER_EVALUATION / per_eval,
+    }
+    print_line(
+        f"mechanics L={lmax} grid {energy.grid.n_theta}x{energy.grid.n_phi}: energy+gradient "
+        f"{per_eval * 1e3:.2f} ms (median of 21) vs original ~150 ms per gradient-free "
+        f"evaluation -> {out['speedup_vs_original_eval']:.0f}x"
+    )
+    if not full_run:
+        return out
+
+    def run(settings: SolverSettings, gamma_steps=(2.0, 20.0)):
+        config = SimulationConfig(solver=settings, gamma_steps=gamma_steps)
+        start = time.perf_counter()
+        try:
+            reports = simulate(shape, activity, config, log=lambda line: None)
+            status = "ok"
+        except Exception as exc:  # a violated constraint still reports its energy
+            reports, status = getattr(exc, "reports", []), f"failed: {exc}"
+        return reports, time.perf_counter() - start, status
+
+    reports, wall, status = run(SolverSettings(progress_interval=0))
+    out["gradient_run"] = {
+        "wall_s": wall,
+        "status": status,
+        "steps": [{k: v for k, v in r.summary().items()} for r in reports],
+    }
+    final = reports[-1].energy["total"] if reports else float("nan")
+    print_line(
+        f"VFI two-step run (AUGLAG+LD_LBFGS, gamma 2 -> 20): {wall:.1f} s, {status}, final energy "
+        f"{final:.6e}, evaluations {[r.evaluations for r in reports]}, "
+        f"terminations {[r.termination for r in reports]}"
+    )
+    if sbplx_factor > 0:
+        budget = sbplx_factor * wall
+        settings = SolverSettings(
+            algorithm="LN_SBPLX", progress_interval=0, max_time=budget / 2, max_evaluations=10**9
+        )
+        sb_reports, sb_wall, sb_status = run(settings)
+        sb_final = sb_reports[-1].energy["total"] if sb_reports else float("nan")
+        out["sbplx_run"] = {
+            "wall_s": sb_wall,
+            "budget_s": budget,
+            "status": sb_status,
+            "steps": [r.summary() for r in sb_reports],
+        }
+        print_line(
+            f"same problem with LN_SBPLX (SubPlex, the original's), budget {budget:.0f} s: "
+            f"{sb_wall:.0f} s, final energy {sb_final:.6e} ({sb_status}); gradient method "
+            f"{'lower' if final < sb_final else 'NOT lower'} by {sb_final - final:.3e}"
+        )
+    return out
