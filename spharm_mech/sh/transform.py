@@ -213,11 +213,21 @@ class SHGrid:
     def synthesize_many(
         self, coeffs: NDArray[np.float64], derivatives: tuple[str, ...]
     ) -> dict[str, NDArray[np.float64]]:
-        """Several derivatives of the same series, sharing the split and one stacked FFT."""
+        """Several derivatives of the same series: one Legendre product per θ-derivative
+        order and one stacked FFT for all of them."""
         flat, trailing = self._as_2d(coeffs)
         cos_part, sin_part = self._split(flat)
         n_f = flat.shape[1]
-        spectra = [self._spectrum(cos_part, sin_part, d) for d in derivatives]
+        stacked = np.concatenate([cos_part, sin_part], axis=2)  # (K, L, 2F)
+        legendre_sums = {}
+        spectra = []
+        for d in derivatives:
+            t_order, p_order = DERIVATIVES[d]
+            if t_order not in legendre_sums:
+                legendre_sums[t_order] = self._legendre_table(t_order) @ stacked  # (K, j, 2F)
+            ab = legendre_sums[t_order]
+            a, b = _phi_derivative(ab[:, :, :n_f], ab[:, :, n_f:], p_order)
+            spectra.append(self._half_spectrum(a, b))
         values = self._irfft(np.concatenate(spectra, axis=2))  # (nθ, nφ, D·F)
         return {
             d: values[:, :, i * n_f : (i + 1) * n_f].reshape(self.n_theta, self.n_phi, *trailing)
@@ -235,9 +245,10 @@ class SHGrid:
         """Half-spectrum ``(nφ//2+1, nθ, F)`` over φ of one derivative of the series."""
         n_theta_d, n_phi_d = DERIVATIVES[derivative]
         table = self._legendre_table(n_theta_d)  # (K, j, L)
-        a = table @ cos_part  # (K, j, F): Σ_L P̄_LK(θ_j) C_LK
-        b = table @ sin_part
-        a, b = _phi_derivative(a, b, n_phi_d)
+        a, b = _phi_derivative(table @ cos_part, table @ sin_part, n_phi_d)
+        return self._half_spectrum(a, b)
+
+    def _half_spectrum(self, a: NDArray, b: NDArray) -> NDArray:
         # f(θ_j, φ) = Σ_K a_K cos Kφ + b_K sin Kφ  =  irfft of X_K = n/2 (a_K − i b_K)
         n = self.n_phi
         spectrum = np.zeros((n // 2 + 1, self.n_theta, a.shape[2]), dtype=complex)
@@ -312,15 +323,18 @@ class SHGrid:
         n_f = flats[0].shape[2]
         spectrum = scipy.fft.rfft(np.concatenate(flats, axis=2), axis=1)[:, : self.lmax + 1]
         spectrum = spectrum.transpose(1, 0, 2)  # (K, j, D·F)
-        total_c = total_s = 0.0
+        by_order: dict[int, NDArray] = {}
         for i, d in enumerate(names):
             part = spectrum[:, :, i * n_f : (i + 1) * n_f]
             # Σ_k g_k cos Kφ_k = Re X_K, Σ_k g_k sin Kφ_k = −Im X_K
             ga, gb = _phi_derivative_adjoint(part.real, -part.imag, DERIVATIVES[d][1])
-            table = self._legendre_table(DERIVATIVES[d][0]).transpose(0, 2, 1)
-            total_c = total_c + table @ ga
-            total_s = total_s + table @ gb
-        return self._merge(total_c, total_s).reshape(-1, *trailing)
+            t_order = DERIVATIVES[d][0]
+            ab = np.concatenate([ga, gb], axis=2)
+            by_order[t_order] = by_order[t_order] + ab if t_order in by_order else ab
+        total = 0.0
+        for t_order, ab in by_order.items():  # one Legendre product per θ-derivative order
+            total = total + self._legendre_table(t_order).transpose(0, 2, 1) @ ab
+        return self._merge(total[:, :, :n_f], total[:, :, n_f:]).reshape(-1, *trailing)
 
 
 def _orders(n_orders: int) -> NDArray[np.float64]:
