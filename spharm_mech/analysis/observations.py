@@ -1,0 +1,518 @@
+"""Observed tissue flow (tracked cells) and cell shapes (segmented cells), in the shape's frame.
+
+Tracks
+    A TrackMate *spots* CSV export (columns ``TRACK_ID, POSITION_X, POSITION_Y,
+    POSITION_Z`` and ``FRAME`` or ``POSITION_T``; the three label/short-label/unit
+    rows TrackMate writes under the header are recognised and skipped) or a
+    plain ``track_id,t,x,y,z`` CSV. An optional ``source`` column with the value
+    ``synthetic`` marks synthetic data, which every output then says.
+Cells
+    A CSV with ``x, y, z`` (centroid, µm) and either the three ellipsoid
+    semi-axis vectors ``axis1_x … axis3_z`` or the covariance
+    ``cov_xx, cov_xy, cov_xz, cov_yy, cov_yz, cov_zz``; an optional ``cell_id``.
+
+Checks (one-line :class:`~spharm_mech.errors.InputError` or a warning with a
+count; nothing is dropped silently): missing columns, non-numeric rows, spots
+outside any track, tracks lacking one of the compared time points, tracks with
+a single time point, duplicated (track, time) spots, a coordinate extent that
+disagrees with the outline's (units off by ~1000× is an error), and points
+far from the surface (flagged, excluded from comparisons, counted).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from spharm_mech.analysis.flow import Projection, project_to_surface
+from spharm_mech.errors import InputError
+from spharm_mech.surface.registration import RigidTransform, rigid_register
+from spharm_mech.surface.shape import SHShape, Triangulation
+
+PathLike = str | os.PathLike
+
+TRACKMATE_COLUMNS = ("TRACK_ID", "POSITION_X", "POSITION_Y", "POSITION_Z")
+PLAIN_COLUMNS = ("track_id", "t", "x", "y", "z")
+AXIS_COLUMNS = tuple(f"axis{i}_{c}" for i in (1, 2, 3) for c in "xyz")
+COV_COLUMNS = ("cov_xx", "cov_xy", "cov_xz", "cov_yy", "cov_yz", "cov_zz")
+#: Default distance (µm) beyond which a point is "far from the surface".
+DEFAULT_MAX_DISTANCE = 20.0
+
+
+class ObservationWarning(UserWarning):
+    """Something about the observations was unusual but could be handled (with a count)."""
+
+
+def _warn(message: str, log: Callable[[str], None] | None) -> None:
+    warnings.warn(message, ObservationWarning, stacklevel=3)
+    if log is not None:
+        log(f"warning: {message}")
+
+
+# -- reading ---------------------------------------------------------------------------
+def read_tracks(path: PathLike, *, log: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """Read a TrackMate spots CSV or a plain ``track_id,t,x,y,z`` CSV.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``track_id`` (int), ``t`` (float; TrackMate: ``POSITION_T``),
+        ``frame`` (int, TrackMate with ``FRAME`` only, else absent), ``x, y, z``
+        (float, file units), and ``source`` (``"synthetic"`` or ``"observed"``).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such tracks file")
+    try:
+        raw = pd.read_csv(path, dtype=str, keep_default_na=False, comment="#")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a readable CSV ({str(exc).splitlines()[0]})") from None
+    cols = {c.strip(): c for c in raw.columns}
+    if all(c in cols for c in TRACKMATE_COLUMNS):
+        if "FRAME" not in cols and "POSITION_T" not in cols:
+            raise InputError(f"{path}: TrackMate spots file without FRAME or POSITION_T column")
+        mapping = {
+            "track_id": cols["TRACK_ID"],
+            "x": cols["POSITION_X"],
+            "y": cols["POSITION_Y"],
+            "z": cols["POSITION_Z"],
+        }
+        if "POSITION_T" in cols:
+            mapping["t"] = cols["POSITION_T"]
+        if "FRAME" in cols:
+            mapping["frame"] = cols["FRAME"]
+        kind = "TrackMate"
+    elif all(c in cols for c in PLAIN_COLUMNS):
+        mapping = {c: cols[c] for c in PLAIN_COLUMNS}
+        kind = "plain"
+    else:
+        raise InputError(
+            f"{path}: missing columns; need TrackMate {list(TRACKMATE_COLUMNS)} + FRAME/POSITION_T"
+            f" or plain {list(PLAIN_COLUMNS)}; found {list(cols)}"
+        )
+    df = pd.DataFrame({k: raw[v].str.strip() for k, v in mapping.items()})
+    numeric = df.apply(pd.to_numeric, errors="coerce")
+    coords_ok = numeric[["x", "y", "z"]].notna().all(axis=1)
+    # TrackMate writes 3 rows (name, short name, unit) under the header: skip those at the top
+    bad = ~coords_ok.to_numpy()
+    n_header = 0
+    while n_header < min(3, len(bad)) and bad[n_header]:
+        n_header += 1
+    if kind == "TrackMate" and n_header:
+        bad[:n_header] = False
+        numeric = numeric.iloc[n_header:]
+        coords_ok = coords_ok.iloc[n_header:]
+        df = df.iloc[n_header:]
+    if (~coords_ok).any():
+        rows = np.flatnonzero(~coords_ok.to_numpy())[:5] + 2 + n_header
+        raise InputError(
+            f"{path}: {int((~coords_ok).sum())} rows with non-numeric coordinates "
+            f"(first at lines {rows.tolist()})"
+        )
+    no_track = numeric["track_id"].isna()
+    if no_track.any():
+        _warn(f"{path}: {int(no_track.sum())} spots belong to no track; ignored", log)
+    numeric = numeric[~no_track]
+    time_cols = [c for c in ("t", "frame") if c in numeric]
+    for c in time_cols:
+        if numeric[c].isna().any():
+            raise InputError(f"{path}: {int(numeric[c].isna().sum())} rows with non-numeric {c}")
+    out = pd.DataFrame({"track_id": numeric["track_id"].astype(np.int64)})
+    for c in time_cols:
+        out[c] = numeric[c].astype(np.int64) if c == "frame" else numeric[c].astype(float)
+    for c in "xyz":
+        out[c] = numeric[c].astype(float)
+    src = raw.get(cols.get("source", "source"))
+    synthetic = src is not None and bool((src.str.strip().str.lower() == "synthetic").any())
+    out["source"] = "synthetic" if synthetic else "observed"
+    if len(out) == 0:
+        raise InputError(f"{path}: no spots with a track")
+    return out.reset_index(drop=True)
+
+
+def read_cells(path: PathLike) -> tuple[pd.DataFrame, NDArray[np.float64]]:
+    """Read a segmented-cells CSV.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        ``cell_id, x, y, z, source``.
+    tensors : (N, 3, 3) float
+        Shape tensor per cell: ``Σ aᵢ aᵢᵀ`` of the semi-axis vectors, or the covariance.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such cells file")
+    try:
+        raw = pd.read_csv(path, comment="#")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a readable CSV ({str(exc).splitlines()[0]})") from None
+    raw.columns = [c.strip() for c in raw.columns]
+    missing = [c for c in "xyz" if c not in raw]
+    has_axes = all(c in raw for c in AXIS_COLUMNS)
+    has_cov = all(c in raw for c in COV_COLUMNS)
+    if missing or not (has_axes or has_cov):
+        raise InputError(
+            f"{path}: need columns x, y, z and either {list(AXIS_COLUMNS)} or {list(COV_COLUMNS)};"
+            f" found {list(raw.columns)}"
+        )
+    use = list("xyz") + list(AXIS_COLUMNS if has_axes else COV_COLUMNS)
+    values = raw[use].apply(pd.to_numeric, errors="coerce")
+    if values.isna().any().any():
+        bad = values.isna().any(axis=1)
+        raise InputError(f"{path}: {int(bad.sum())} cells with missing or non-numeric values")
+    v = values.to_numpy(float)
+    if has_axes:
+        axes = v[:, 3:].reshape(-1, 3, 3)  # (N, axis, xyz)
+        tensors = np.einsum("nai,naj->nij", axes, axes)
+    else:
+        xx, xy, xz, yy, yz, zz = v[:, 3:].T
+        tensors = np.stack(
+            [np.stack([xx, xy, xz], -1), np.stack([xy, yy, yz], -1), np.stack([xz, yz, zz], -1)],
+            axis=1,
+        )
+        eig = np.linalg.eigvalsh(tensors)
+        if (eig[:, 0] < -1e-9 * np.abs(eig).max(axis=1)).any():
+            n = int((eig[:, 0] < -1e-9 * np.abs(eig).max(axis=1)).sum())
+            raise InputError(f"{path}: {n} covariances are not positive semi-definite")
+    table = pd.DataFrame(
+        {
+            "cell_id": raw["cell_id"].to_numpy() if "cell_id" in raw else np.arange(len(raw)),
+            "x": v[:, 0],
+            "y": v[:, 1],
+            "z": v[:, 2],
+        }
+    )
+    src = raw["source"].astype(str).str.lower() if "source" in raw else None
+    table["source"] = "synthetic" if src is not None and (src == "synthetic").any() else "observed"
+    if len(table) == 0:
+        raise InputError(f"{path}: no cells")
+    return table, tensors
+
+
+def read_transform(path: PathLike) -> RigidTransform:
+    """A rigid transform from JSON ``{"rotation": 3×3, "translation": 3}`` or ``{"matrix": 4×4}``.
+
+    ``x_canonical = rotation @ x + translation`` — the ``transform`` that
+    :func:`~spharm_mech.surface.align.canonical_alignment` returns.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: cannot read transform ({exc})") from None
+    return transform_from_dict(data, str(path))
+
+
+def transform_from_dict(data: Mapping | RigidTransform, where: str = "transform") -> RigidTransform:
+    """See :func:`read_transform`."""
+    if isinstance(data, RigidTransform):
+        return data
+    if "matrix" in data:
+        m = np.asarray(data["matrix"], dtype=float)
+        if m.shape != (4, 4):
+            raise InputError(f"{where}: matrix must be 4x4")
+        rot, trans = m[:3, :3], m[:3, 3]
+    elif "rotation" in data:
+        rot = np.asarray(data["rotation"], dtype=float)
+        trans = np.asarray(data.get("translation", np.zeros(3)), dtype=float)
+    else:
+        raise InputError(f"{where}: needs 'rotation' (+ 'translation') or a 4x4 'matrix'")
+    if rot.shape != (3, 3) or trans.shape != (3,):
+        raise InputError(f"{where}: rotation must be 3x3 and translation 3 values")
+    if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6):
+        raise InputError(f"{where}: rotation is not orthogonal")
+    return RigidTransform(rot, trans)
+
+
+# -- checks ------------------------------------------------------------------------------
+def check_units(
+    points: NDArray[np.float64],
+    mesh: Triangulation,
+    where: str,
+    *,
+    log: Callable[[str], None] | None = None,
+) -> float:
+    """Ratio of the points' largest extent to the outline's; error if off by ≳30×.
+
+    Observations may cover only part of the embryo, so ratios in [0.2, 1.5]
+    pass silently, others in [1/30, 30] warn, and beyond that (typically a
+    factor 1000 from nm or mm) raise an :class:`InputError`.
+    """
+    ext_p = float(np.ptp(points, axis=0).max())
+    ext_s = float(np.ptp(mesh.verts, axis=0).max())
+    if ext_p == 0:
+        raise InputError(f"{where}: all points coincide")
+    ratio = ext_p / ext_s
+    if ratio > 30 or ratio < 1 / 30:
+        hint = 1000 if ratio > 300 else (0.001 if ratio < 1 / 300 else ratio)
+        raise InputError(
+            f"{where}: extent {ext_p:.4g} vs outline {ext_s:.4g} um (ratio {ratio:.3g}); "
+            f"units look wrong (off by ~{hint:g}x?) - convert to um"
+        )
+    if not 0.2 <= ratio <= 1.5:
+        _warn(f"{where}: extent is {ratio:.2f}x the outline's; check units and coverage", log)
+    return ratio
+
+
+# -- tracks → observed displacements -------------------------------------------------------
+@dataclass
+class ObservedFlow:
+    """Displacements of tracked cells between two time points, in the shape's frame.
+
+    Attributes
+    ----------
+    track_id : (N,) int
+    start, end : (N, 3) float
+        Positions at the first and second time point (µm, canonical frame).
+    dt : float
+        Minutes between them.
+    synthetic : bool
+        True when the tracks are synthetic (every output says so).
+    projection : Projection, optional
+        Material points of ``start`` on the reference outline.
+    near_surface : (N,) bool
+        False for tracks whose start is farther than the tolerance from the outline.
+    report : dict
+        Counts of everything excluded or flagged.
+    """
+
+    track_id: NDArray[np.int64]
+    start: NDArray[np.float64]
+    end: NDArray[np.float64]
+    dt: float
+    synthetic: bool = False
+    projection: Projection | None = None
+    near_surface: NDArray[np.bool_] | None = None
+    report: dict = field(default_factory=dict)
+
+    @property
+    def displacement(self) -> NDArray[np.float64]:
+        """(N, 3) float: ``end − start`` (µm)."""
+        return self.end - self.start
+
+    @property
+    def velocity(self) -> NDArray[np.float64]:
+        """(N, 3) float: displacement / dt (µm/min)."""
+        return self.displacement / self.dt
+
+
+def track_displacements(
+    tracks: pd.DataFrame,
+    t0: float,
+    t1: float,
+    *,
+    use_frames: bool | None = None,
+    minutes_per_unit: float | None = None,
+    where: str = "tracks",
+    log: Callable[[str], None] | None = None,
+) -> ObservedFlow:
+    """Positions of each track at two time points (or frames).
+
+    Parameters
+    ----------
+    tracks : pandas.DataFrame
+        From :func:`read_tracks`.
+    t0, t1 : float
+        The two time points (values of ``t``) or frames (values of ``frame``).
+    use_frames : bool, optional
+        Compare frames rather than times (default: frames if there is no ``t``).
+    minutes_per_unit : float, optional
+        Minutes per unit of the time column (or per frame). Default 1 for ``t``
+        (assumed minutes); for frames it is needed for speeds — without it 1 min
+        per frame is assumed with a warning.
+    """
+    if use_frames is None:
+        use_frames = "t" not in tracks
+    col = "frame" if use_frames else "t"
+    if col not in tracks:
+        raise InputError(f"{where}: no {col!r} column to select time points from")
+    if t1 == t0:
+        raise InputError(f"{where}: the two time points are equal ({t0})")
+    if minutes_per_unit is None:
+        minutes_per_unit = 1.0
+        if use_frames:
+            _warn(f"{where}: no frame interval given; assuming 1 min per frame", log)
+    dt = float((t1 - t0) * minutes_per_unit)
+    report: dict = {"spots": int(len(tracks)), "tracks": int(tracks["track_id"].nunique())}
+    per_track = tracks.groupby("track_id")[col].nunique()
+    singles = int((per_track < 2).sum())
+    report["tracks_single_time_point"] = singles
+    if singles:
+        _warn(f"{where}: {singles} tracks have a single time point; excluded", log)
+    dup = tracks.duplicated(["track_id", col], keep=False)
+    report["duplicate_spots"] = int(dup.sum())
+    if dup.any():
+        _warn(
+            f"{where}: {int(dup.sum())} spots share a (track, {col}); their positions are averaged",
+            log,
+        )
+    sel = tracks[np.isclose(tracks[col].to_numpy(float), t0) | np.isclose(tracks[col], t1)]
+    pos = sel.groupby(["track_id", np.isclose(sel[col].to_numpy(float), t1)])[["x", "y", "z"]]
+    pos = pos.mean().unstack(level=1)
+    complete = pos.notna().all(axis=1)
+    eligible = per_track[per_track >= 2].index
+    missing = int(len(set(eligible)) - int(complete[complete.index.isin(eligible)].sum()))
+    report["tracks_missing_time_point"] = missing
+    if missing:
+        _warn(f"{where}: {missing} tracks lack {col} {t0} or {t1}; excluded", log)
+    pos = pos[complete]
+    if len(pos) == 0:
+        available = np.unique(tracks[col])[:10].tolist()
+        raise InputError(
+            f"{where}: no track has both {col} {t0} and {t1} (available {col}s: {available} ...)"
+        )
+    start = np.column_stack([pos[(c, False)] for c in "xyz"])
+    end = np.column_stack([pos[(c, True)] for c in "xyz"])
+    report["tracks_used"] = int(len(pos))
+    synthetic = bool((tracks.get("source") == "synthetic").any()) if "source" in tracks else False
+    return ObservedFlow(pos.index.to_numpy(np.int64), start, end, dt, synthetic, report=report)
+
+
+def register_observations(
+    points: NDArray[np.float64],
+    mesh: Triangulation,
+    transform: RigidTransform | Mapping | None = None,
+    *,
+    where: str = "observations",
+    log: Callable[[str], None] | None = None,
+) -> tuple[RigidTransform, dict]:
+    """The rigid transform of observations into the outline's (canonical) frame.
+
+    With ``transform`` (the one applied to the points the shape was fitted
+    to), it is used as given; otherwise the points are registered to the
+    outline's vertices by :func:`~spharm_mech.surface.registration.rigid_register`
+    (proper rotations only; the median residual is reported).
+    """
+    if transform is not None:
+        tr = transform_from_dict(transform, where)
+        moved = tr.apply(points)
+        check_units(moved, mesh, where, log=log)
+        return tr, {"registration": "given"}
+    check_units(points, mesh, where, log=log)
+    tr, dist = rigid_register(points, mesh.verts)
+    info = {"registration": "rigid_register", "median_residual_um": float(np.median(dist))}
+    if log:
+        log(f"{where}: registered to the outline, median residual {np.median(dist):.2f} um")
+    return tr, info
+
+
+def attach_to_surface(
+    observed: ObservedFlow,
+    reference: SHShape,
+    *,
+    transform: RigidTransform | Mapping | None = None,
+    level: int = 6,
+    max_distance: float = DEFAULT_MAX_DISTANCE,
+    mesh: Triangulation | None = None,
+    where: str = "tracks",
+    log: Callable[[str], None] | None = None,
+) -> ObservedFlow:
+    """Register observed tracks to the reference outline and project their starts onto it.
+
+    Returns a new :class:`ObservedFlow` in the canonical frame with ``projection``
+    and ``near_surface`` set; tracks farther than ``max_distance`` (µm) from the
+    outline are flagged (and counted in ``report``), not removed.
+    """
+    mesh = mesh or reference.triangulate(level)
+    tr, info = register_observations(observed.start, mesh, transform, where=where, log=log)
+    start, end = tr.apply(observed.start), tr.apply(observed.end)
+    proj = project_to_surface(reference, start, mesh=mesh)
+    near = proj.distance <= max_distance
+    report = {**observed.report, **info, "max_distance_um": max_distance}
+    report["tracks_far_from_surface"] = int((~near).sum())
+    if (~near).any():
+        _warn(
+            f"{where}: {int((~near).sum())} of {len(near)} tracks start > {max_distance} um "
+            "from the outline; excluded from the comparison",
+            log,
+        )
+    if not near.any():
+        raise InputError(f"{where}: no track starts within {max_distance} um of the outline")
+    return ObservedFlow(
+        observed.track_id, start, end, observed.dt, observed.synthetic, proj, near, report
+    )
+
+
+@dataclass
+class ObservedCells:
+    """Segmented cells mapped onto the outline.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        ``cell_id, x, y, z`` (canonical µm), ``theta, phi, distance``, ``near_surface``,
+        ``ap_ratio``, ``ap_elongation``, ``source``.
+    tensors : (N, 3, 3) float
+        Shape tensors in the canonical frame.
+    report : dict
+    """
+
+    table: pd.DataFrame
+    tensors: NDArray[np.float64]
+    report: dict
+
+    @property
+    def synthetic(self) -> bool:
+        """True for synthetic cells."""
+        return bool((self.table["source"] == "synthetic").any())
+
+
+def map_cells(
+    table: pd.DataFrame,
+    tensors: NDArray[np.float64],
+    reference: SHShape,
+    *,
+    transform: RigidTransform | Mapping | None = None,
+    level: int = 6,
+    max_distance: float = DEFAULT_MAX_DISTANCE,
+    where: str = "cells",
+    log: Callable[[str], None] | None = None,
+) -> ObservedCells:
+    """Register cells to the outline, project them onto it and score their a-p anisotropy.
+
+    The tissue plane of a cell is the outline's tangent plane at its projection
+    (normal of the reference surface there); see
+    :func:`~spharm_mech.analysis.strain.tensor_ap_anisotropy`.
+    """
+    from spharm_mech.analysis.flow import surface_frame_at
+    from spharm_mech.analysis.strain import tensor_ap_anisotropy
+
+    mesh = reference.triangulate(level)
+    points = table[["x", "y", "z"]].to_numpy(float)
+    tr, info = register_observations(points, mesh, transform, where=where, log=log)
+    moved = tr.apply(points)
+    rot = tr.matrix
+    tensors = np.einsum("ij,njk,lk->nil", rot, tensors, rot)
+    proj = project_to_surface(reference, moved, mesh=mesh)
+    normal = surface_frame_at(reference.coeffs, proj.theta, proj.phi)["normal"]
+    ratio, elong = tensor_ap_anisotropy(tensors, normal)
+    near = proj.distance <= max_distance
+    out = table.copy()
+    out[["x", "y", "z"]] = moved
+    out["theta"], out["phi"], out["distance"] = proj.theta, proj.phi, proj.distance
+    out["near_surface"] = near
+    out["ap_ratio"], out["ap_elongation"] = ratio, elong
+    report = {**info, "cells": int(len(out)), "cells_far_from_surface": int((~near).sum())}
+    report["cells_at_poles_no_anisotropy"] = int(np.isnan(ratio).sum())
+    if (~near).any():
+        _warn(
+            f"{where}: {int((~near).sum())} of {len(near)} cells are > {max_distance} um "
+            "from the outline; excluded from the comparison",
+            log,
+        )
+    if np.isnan(ratio).any():
+        _warn(
+            f"{where}: {int(np.isnan(ratio).sum())} cells sit where the a-p axis is almost "
+            "normal to the surface (poles); their a-p anisotropy is undefined (NaN)",
+            log,
+        )
+    return ObservedCells(out, tensors, report)
