@@ -20,9 +20,12 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 	@echo "install: ready ($(VENV))"
 
+# The whole default workflow (config/config.yaml: the synthetic embryo, L=36, scenarios
+# vf and meso, gamma 2 and 20) on 2 cores, then the Snakemake report with the figures.
 demo: install
-	@$(BIN)/snakemake --snakefile Snakefile --cores 2 --configfile config/config.yaml
-	@echo "demo: results are in $(CURDIR)/results/"
+	@$(BIN)/snakemake --cores 2
+	@$(BIN)/snakemake --report results/report.html
+	@echo "demo: results are in $(CURDIR)/results/ (report: $(CURDIR)/results/report.html)"
 
 # The suite CI runs: everything but tests marked slow.
 test: install

@@ -1,8 +1,125 @@
-# Shared helpers for the rules. No heavy imports here: every cluster job re-parses the Snakefile.
+# Shared helpers for the rules: config and samples validation, paths, parameters.
+# No heavy imports here: every cluster job re-parses the Snakefile.
+import csv
+import os
 from importlib.metadata import version as _pkg_version
+
+from snakemake.utils import validate
+
+from spharm_mech import workflow_config as wc
 
 PACKAGE_VERSION = _pkg_version("spharm-mech")
 
 
 wildcard_constraints:
     sample=r"[A-Za-z0-9_\-]+",
+    scenario=r"[A-Za-z0-9_\-]+",
+    step=r"step\d\d_gamma[0-9.e+\-]+",
+    field=r"[A-Za-z0-9_]+",
+
+
+def _fail(message):
+    raise WorkflowError(f"config: {message}")
+
+
+def _find(path):
+    """A config path: relative to the working directory, else to the workflow's folder."""
+    if os.path.isabs(path) or os.path.exists(path):
+        return path
+    alt = os.path.join(workflow.basedir, path)
+    return alt if os.path.exists(alt) else path
+
+
+validate(config, "../schemas/config.schema.yaml")
+
+SAMPLES_FILE = _find(config["samples"])
+if not os.path.isfile(SAMPLES_FILE):
+    _fail(f"samples: file {config['samples']} not found")
+with open(SAMPLES_FILE, newline="") as _fh:
+    _rows = list(csv.DictReader(_fh, delimiter="\t"))
+_unknown = set(_rows[0] if _rows else []) - set(wc.SAMPLE_COLUMNS)
+if _unknown:
+    _fail(f"samples: {SAMPLES_FILE}: unknown columns {sorted(_unknown)}")
+for _row in _rows:
+    validate({k: v for k, v in _row.items() if v}, "../schemas/samples.schema.yaml")
+try:
+    SAMPLES = {
+        r["sample"]: r for r in wc.check_samples(_rows, _find(config["data_dir"]))
+    }
+    wc.check_scenarios(config, list(SAMPLES.values()))
+except wc.WorkflowConfigError as _exc:
+    _fail(f"{SAMPLES_FILE}: {_exc}" if "samples table" in str(_exc) else str(_exc))
+
+SCENARIOS = list(config["scenarios"])
+
+
+def sample_row(wildcards):
+    return SAMPLES[wildcards.sample]
+
+
+def is_synthetic(sample):
+    return SAMPLES[sample]["points"] == wc.SYNTHETIC
+
+
+def scenario_params(scenario):
+    """The scenario's full simulation config (a plain dict: a change reruns simulate)."""
+    return wc.scenario_config(config, scenario)
+
+
+def step_names(scenario):
+    return wc.step_folders(scenario_params(scenario)["gamma_steps"])
+
+
+def plot_fields(sample):
+    """Fields of config plot.fields that this sample has (derived quantities always)."""
+    genes = wc.sample_genes(SAMPLES[sample]) or []
+    derived = ("mean_curvature", "gaussian_curvature", "x", "y", "z")
+    return [f for f in config["plot"]["fields"] if f in derived or f in genes]
+
+
+def reconstruct_input(wildcards):
+    row = SAMPLES[wildcards.sample]
+    if row["points"] == wc.SYNTHETIC:
+        return {"points": f"results/{wildcards.sample}/input/nuclei.csv"}
+    if row["mesh"]:
+        return {"mesh": row["mesh"]}
+    return {
+        "points": row["points"],
+        **({"genes": row["genes"]} if row["genes"] else {}),
+    }
+
+
+def sample_outputs(sample):
+    out = [
+        f"results/{sample}/shape.shp3",
+        f"results/{sample}/measurements.csv",
+        f"results/{sample}/mesh/shape.vtk",
+    ]
+    out += expand(
+        "results/{sample}/figures/{kind}_{field}.png",
+        sample=sample,
+        kind=["map", "view3d"],
+        field=plot_fields(sample),
+    )
+    if is_synthetic(sample):
+        out.append(f"results/{sample}/input/truth_measurements.csv")
+    for scenario in SCENARIOS:
+        out += scenario_outputs(sample, scenario)
+    return out
+
+
+def scenario_outputs(sample, scenario):
+    base = f"results/{sample}/{scenario}"
+    out = [
+        f"{base}/summary.json",
+        f"{base}/steps.csv",
+        f"{base}/mesh/undeformed.vtk",
+        f"{base}/figures/activity.png",
+        f"{base}/figures/displacement.png",
+    ]
+    out += expand(f"{base}/mesh/{{step}}.vtk", step=step_names(scenario))
+    return out
+
+
+def final_outputs():
+    return [path for sample in SAMPLES for path in sample_outputs(sample)]

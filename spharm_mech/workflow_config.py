@@ -1,0 +1,208 @@
+"""Small pure helpers for the Snakemake workflow's configuration (no numpy, no I/O beyond headers).
+
+The Snakefile is parsed by every cluster job, so what it needs at parse time
+lives here and imports nothing heavy. The JSON schemas in
+``workflow/schemas/`` carry types, ranges and defaults; this module adds what
+a schema cannot check: which genes a sample provides, which genes an
+activity event needs, and how a scenario's simulation config is assembled
+from the shared ``simulation:`` block.
+
+The stage parameters' defaults are those of the package's dataclasses
+(:class:`spharm_mech.fit.config.ReconstructConfig`,
+:class:`spharm_mech.mechanics.simulate.SimulationConfig`, ...); the schema
+repeats them so that ``snakemake.utils.validate`` can fill them in, and
+``tests/test_workflow_config.py`` checks that both agree.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+#: Genes of the synthetic embryo (:data:`spharm_mech.synthetic.embryo.GENES`).
+SYNTHETIC_GENES = ("sna", "twi", "hkb", "dl", "Dfd", "eve", "ftz")
+
+#: Default genes per activity kind (:data:`spharm_mech.activity.maps.DEFAULT_GENES`).
+DEFAULT_EVENT_GENES = {
+    "mesoderm": ("sna", "twi"),
+    "dorsal_band": ("dl",),
+    "gradient": ("dl",),
+    "expression": ("Dfd",),
+}
+
+#: Gene aliases (:data:`spharm_mech.activity.maps.GENE_ALIASES`).
+GENE_ALIASES: dict[str, tuple[str, ...]] = {
+    "dl": ("dl", "dorsal"),
+    "sna": ("sna", "snail"),
+    "twi": ("twi", "twist"),
+    "hkb": ("hkb", "huckebein"),
+    "dfd": ("dfd", "deformed"),
+    "eve": ("eve", "even-skipped"),
+    "ftz": ("ftz", "fushi-tarazu"),
+}
+
+#: Columns of a points table that are coordinates, not genes.
+COORDINATE_COLUMNS = {"x", "y", "z", "xcoord", "ycoord", "zcoord", "position_x", "position_y"}
+
+#: Columns of ``config/samples.tsv``.
+SAMPLE_COLUMNS = ("sample", "points", "genes", "mesh", "tracks", "cells")
+
+#: Value of ``points`` selecting the embedded synthetic embryo.
+SYNTHETIC = "synthetic"
+
+
+class WorkflowConfigError(ValueError):
+    """A configuration problem found at parse time; the message names the key or file."""
+
+
+def base_name(tag: str) -> str:
+    """Field tag → lower-case gene name: ``'sna__6' → 'sna'`` (as the activity stage does)."""
+    return re.sub(r"__\d+$", "", tag.strip().rstrip("]")).lower()
+
+
+def gene_available(gene: str, fields: Iterable[str]) -> bool:
+    """True if ``gene`` (or an alias) names exactly one of ``fields``."""
+    fields = list(fields)
+    if gene in fields:
+        return True
+    wanted = {gene.lower(), *GENE_ALIASES.get(gene.lower(), ())}
+    for aliases in GENE_ALIASES.values():
+        if gene.lower() in aliases:
+            wanted.update(aliases)
+    return sum(base_name(f) in wanted for f in fields) == 1
+
+
+def event_genes(event: Mapping) -> list[str]:
+    """Genes an activity event reads: its ``genes`` (or the kind's default) and its repressor."""
+    genes = event.get("genes")
+    kind = event.get("kind", "mesoderm")
+    names = list(genes) if genes else list(DEFAULT_EVENT_GENES.get(kind, ()))
+    repressor = event.get("repressor", "hkb")
+    if repressor is not None and float(event.get("hkb_decay", 1.0)) != 0.0:
+        names.append(repressor)
+    return names
+
+
+def header_columns(path: str | Path) -> list[str]:
+    """Column names of a CSV/TSV/whitespace table (first line only)."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        first = fh.readline().strip()
+    if "," in first:
+        cols = first.split(",")
+    elif "\t" in first:
+        cols = first.split("\t")
+    else:
+        cols = first.split()
+    return [c.strip().strip('"') for c in cols if c.strip()]
+
+
+def sample_genes(row: Mapping) -> list[str] | None:
+    """Gene names a sample provides, or None if unknown (PLY points: not checked here)."""
+    points = row.get("points") or ""
+    if points == SYNTHETIC:
+        return list(SYNTHETIC_GENES)
+    if row.get("genes"):
+        return header_columns(row["genes"])
+    if points:
+        if Path(points).suffix.lower() == ".ply":
+            return None
+        cols = header_columns(points)
+        return [c for c in cols if c.lower() not in COORDINATE_COLUMNS]
+    return []  # a mesh carries no genes
+
+
+def resolve_path(value: str, data_dir: str | Path) -> str:
+    """``{data_dir}`` in a samples-table path is replaced by the config's ``data_dir``."""
+    return str(value).replace("{data_dir}", str(data_dir)) if value else ""
+
+
+def check_samples(rows: list[dict], data_dir: str | Path) -> list[dict]:
+    """Resolve and check the samples table; raise :class:`WorkflowConfigError` naming the file.
+
+    Returns the rows with paths resolved and missing cells as ``""``.
+    """
+    seen: set[str] = set()
+    out = []
+    for i, raw in enumerate(rows, start=2):  # line 1 is the header
+        row = {k: ("" if raw.get(k) is None else str(raw.get(k)).strip()) for k in SAMPLE_COLUMNS}
+        row = {k: (v if v.lower() != "nan" else "") for k, v in row.items()}
+        name = row["sample"]
+        if name in seen:
+            raise WorkflowConfigError(f"samples table line {i}: duplicate sample {name!r}")
+        seen.add(name)
+        if bool(row["points"]) == bool(row["mesh"]):
+            raise WorkflowConfigError(
+                f"samples table line {i} (sample {name!r}): give exactly one of 'points' or 'mesh'"
+            )
+        for key in ("points", "genes", "mesh", "tracks", "cells"):
+            if not row[key] or row[key] == SYNTHETIC:
+                continue
+            row[key] = resolve_path(row[key], data_dir)
+            if not Path(row[key]).is_file():
+                raise WorkflowConfigError(
+                    f"samples table line {i} (sample {name!r}): {key} file {row[key]} not found"
+                )
+        if row["genes"] and not row["points"]:
+            raise WorkflowConfigError(
+                f"samples table line {i} (sample {name!r}): 'genes' needs a 'points' file"
+            )
+        out.append(row)
+    if not out:
+        raise WorkflowConfigError("samples table: no samples")
+    return out
+
+
+def scenario_config(config: Mapping, scenario: str) -> dict:
+    """The simulation config of one scenario: ``simulation`` overlaid with the scenario's keys.
+
+    Nested mappings (``material``, ``solver``) are merged key by key; ``events``
+    and the rest replace; ``description`` is dropped.
+    """
+    base = copy.deepcopy(dict(config.get("simulation", {})))
+    extra = copy.deepcopy(dict(config["scenarios"][scenario]))
+    extra.pop("description", None)  # documentation only
+    for key, value in extra.items():
+        if isinstance(value, Mapping) and isinstance(base.get(key), Mapping):
+            base[key] = {**base[key], **value}
+        else:
+            base[key] = value
+    return base
+
+
+def check_scenarios(config: Mapping, samples: list[dict]) -> None:
+    """Every gene an event names is present in every sample (aliases allowed)."""
+    for scenario, spec in config.get("scenarios", {}).items():
+        for j, event in enumerate(spec.get("events", [])):
+            for gene in event_genes(event):
+                for row in samples:
+                    genes = sample_genes(row)
+                    if genes is not None and not gene_available(gene, genes):
+                        source = row["genes"] or row["points"] or row["mesh"]
+                        raise WorkflowConfigError(
+                            f"scenarios.{scenario}.events[{j}] ({event.get('name')!r}): gene "
+                            f"{gene!r} not found in sample {row['sample']!r} ({source}); "
+                            f"its genes: {', '.join(genes[:20]) or '(none)'}"
+                        )
+
+
+def step_folders(gamma_steps: Iterable[float]) -> list[str]:
+    """Folder names the simulate stage writes per γ step (``step00_gamma2`` ...)."""
+    return [f"step{i:02d}_gamma{float(g):g}" for i, g in enumerate(gamma_steps)]
+
+
+__all__ = [
+    "SAMPLE_COLUMNS",
+    "SYNTHETIC",
+    "SYNTHETIC_GENES",
+    "WorkflowConfigError",
+    "check_samples",
+    "check_scenarios",
+    "event_genes",
+    "gene_available",
+    "header_columns",
+    "sample_genes",
+    "scenario_config",
+    "step_folders",
+]
