@@ -516,3 +516,47 @@ def map_cells(
             log,
         )
     return ObservedCells(out, tensors, report)
+
+
+def interpolate_on_surface(
+    points: NDArray[np.float64],
+    vectors: NDArray[np.float64],
+    targets: NDArray[np.float64],
+    target_normals: NDArray[np.float64],
+    *,
+    bandwidth: float = 15.0,
+    k: int = 16,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Gaussian-kernel interpolation of observed vectors onto surface points (Fig. 3b).
+
+    Parameters
+    ----------
+    points, vectors : (N, 3) float
+        Observation positions (µm) and vectors (e.g. velocities).
+    targets, target_normals : (M, 3) float
+        Surface points and their unit normals.
+    bandwidth : float
+        Kernel standard deviation (µm).
+    k : int
+        Nearest observations used per target.
+
+    Returns
+    -------
+    vectors : (M, 3) float
+        Interpolated vectors projected into the target tangent planes (NaN where
+        no observation is within 3 bandwidths).
+    support : (M,) float
+        Sum of kernel weights (an observation-density proxy).
+    """
+    from scipy.spatial import cKDTree
+
+    k = min(k, len(points))
+    dist, idx = cKDTree(points).query(targets, k=k)
+    dist, idx = dist.reshape(len(targets), k), idx.reshape(len(targets), k)
+    w = np.exp(-0.5 * (dist / bandwidth) ** 2) * (dist <= 3 * bandwidth)
+    total = w.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = np.einsum("mk,mkc->mc", w, vectors[idx]) / total[:, None]
+    v -= np.einsum("mc,mc->m", v, target_normals)[:, None] * target_normals
+    v[total == 0] = np.nan
+    return v, total

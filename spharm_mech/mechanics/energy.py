@@ -42,6 +42,7 @@ class EnergyTerms:
     strain: float
     bending: float
     gradient: NDArray[np.float64] | None
+    volume: float = float("nan")
 
 
 def neo_hookean_density(
@@ -164,7 +165,7 @@ class ShellEnergy:
         -------
         EnergyTerms
         """
-        d = self.grid.synthesize_many(coeffs, DERIVS[1:])
+        d = self.grid.synthesize_many(coeffs, DERIVS)
         st, sp = d["theta"], d["phi"]
         E, F, G = _dot(st, st), _dot(st, sp), _dot(sp, sp)
         grads: dict[str, NDArray] = {}
@@ -196,7 +197,11 @@ class ShellEnergy:
             grads["theta"] = grads.get("theta", 0.0) + 2.0 * dE[..., None] * st + dF[..., None] * sp
             grads["phi"] = grads.get("phi", 0.0) + dF[..., None] * st + 2.0 * dG[..., None] * sp
             grad = pull_back(self.grid, grads)
-        return EnergyTerms(strain + bending, strain, bending, grad)
+        # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
+        enclosed = float(
+            np.sum(_dot(d["value"], np.cross(st, sp)) * self._pw) * self.orientation / 3.0
+        )
+        return EnergyTerms(strain + bending, strain, bending, grad, enclosed)
 
     def _strain(self, E, F, G, gradient):
         mu = self.material.shear_modulus

@@ -29,6 +29,15 @@ from spharm_mech.mechanics.energy import ShellEnergy, area, pull_back, volume
 from spharm_mech.sh.basis import degree_order
 from spharm_mech.surface.align import mirror_mask
 
+#: |ΔV|/V below which an iterate counts as feasible enough to restart from.
+FEASIBLE_VOLUME_ERROR = 1e-5
+#: Relative energy change over the last evaluations below which a failed line search is
+#: taken as convergence.
+STALL_TOLERANCE = 1e-8
+#: Free coefficients stay within this many µm of their start (box bounds): keeps L-BFGS's
+#: first, gradient-sized steps from jumping to absurd shapes.
+COEFFICIENT_BOUND = 25.0
+
 #: Grid points are kept this far (µm) inside the membrane so the surface between them,
 #: checked on a finer triangulation, stays within the 0.01 µm tolerance.
 MEMBRANE_MARGIN = 0.05
@@ -225,7 +234,14 @@ def minimise(
     reference_positions = energy.reference.position
     derivative_free = settings.algorithm.startswith("LN_")
     n = free.size
-    state = {"evals": 0, "last": time.perf_counter(), "best": np.inf, "history": []}
+    state = {
+        "evals": 0,
+        "last": time.perf_counter(),
+        "best": np.inf,
+        "history": [],
+        "best_x": None,
+        "best_trace": [],
+    }
     t0 = time.perf_counter()
 
     def objective(y, grad):
@@ -239,11 +255,12 @@ def minimise(
         if grad.size > 0:
             grad[:] = free.restrict(terms.gradient) * scale
         state["evals"] += 1
-        state["best"] = min(state["best"], terms.total)
+        err = abs(terms.volume - target_volume) / target_volume
+        if err <= FEASIBLE_VOLUME_ERROR and terms.total < state["best"]:
+            state["best"], state["best_x"] = terms.total, x.copy()
+        state["best_trace"].append(state["best"])
         now = time.perf_counter()
         if settings.progress_interval and now - state["last"] >= settings.progress_interval:
-            vol = volume(coeffs, grid, orientation, gradient=False)[0]
-            err = abs(vol - target_volume) / target_volume
             state["history"].append((state["evals"], terms.total, err))
             log(
                 f"{label} eval {state['evals']:6d}  E={terms.total:.6e} "
@@ -298,6 +315,9 @@ def minimise(
         outer = nlopt.opt(nlopt.LN_AUGLAG if derivative_free else nlopt.LD_AUGLAG, n)
         outer.set_local_optimizer(local)
     outer.set_min_objective(objective)
+    y_start = free.free(start) / scale
+    outer.set_lower_bounds(y_start - COEFFICIENT_BOUND / scale)
+    outer.set_upper_bounds(y_start + COEFFICIENT_BOUND / scale)
     outer.add_equality_constraint(volume_constraint, settings.volume_tolerance * eq_scale)
     if target_area is not None:
         outer.add_equality_constraint(area_constraint, settings.volume_tolerance * eq_scale)
@@ -325,14 +345,31 @@ def minimise(
             log(f"{label} NLopt stopped: {type(exc).__name__}: {exc}")
             code, x = -1, state["x"]
         attempts.append(_RESULT_NAMES.get(code, str(code)))
+        if code not in (-1, -4, -5):
+            break
+        # NLopt's L-BFGS line search fails (or hits roundoff) at a flat minimum as well as on
+        # the way: go back to the best (near-)feasible iterate, and call it converged when the
+        # best energy has stalled over the last stretch of evaluations
+        if state["best_x"] is not None:
+            x = state["best_x"]
+        trace = state["best_trace"]
+        window = max(100, len(trace) // 10)
+        if len(trace) > 2 * window:
+            earlier, latest = trace[-2 * window], trace[-1]
+            change = (earlier - latest) / max(abs(latest), 1e-300)
+            if change < STALL_TOLERANCE:
+                attempts[-1] += f" (stalled at a minimum: dE/E={change:.1e} over {window} evals)"
+                code = 3
+                break
         budget_left = state["evals"] < settings.max_evaluations and (
             time.perf_counter() - t0 < settings.max_time
         )
-        if code not in (-1, -4) or not budget_left:
+        if not budget_left:
             break
-        # a line-search failure of the inner L-BFGS: restart it (fresh Hessian memory and
-        # multipliers) from the last iterate rather than report a half-finished solve
-        log(f"{label} restarting after '{attempts[-1]}' at evaluation {state['evals']}")
+        log(
+            f"{label} restarting from the best iterate after '{attempts[-1]}' "
+            f"at evaluation {state['evals']}"
+        )
     targets = [(lambda c, g=True: volume(c, grid, orientation, g), target_volume)]
     if target_area is not None:
         targets.append((lambda c, g=True: area(c, grid, g), target_area))
