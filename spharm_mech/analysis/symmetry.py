@@ -182,6 +182,7 @@ def symmetry_study(
         vel = observation.velocity[mask_near]
         vel = vel - np.einsum("nk,nk->n", vel, ref_flow.normal)[:, None] * ref_flow.normal
         ref_angles = flow_angles(vel, e_ap, e_dv)
+        ref_speed = np.linalg.norm(vel, axis=1)
         reference_name = "synthetic observation" if observation.synthetic else "observation"
     else:
         t0 = time.perf_counter()
@@ -191,6 +192,7 @@ def symmetry_study(
         mesh = SHShape(bases["full"].coeffs).triangulate(3)
         theta, phi = mesh.theta, mesh.phi
         ref_angles, ref_flow = _angles(bases["full"], ref_def, theta, phi, dt, None)
+        ref_speed = ref_flow.speed
         reference_name = "full-outline simulation (unperturbed)"
         log(f"symmetry: reference simulation {time.perf_counter() - t0:.1f}s")
     verts = bases["full"].triangulate(3).verts
@@ -215,6 +217,7 @@ def symmetry_study(
                 ang, _ = _angles(outline, deformed, theta, phi, dt, x_ext)
                 dev = np.abs((ang - ref_angles + 180.0) % 360.0 - 180.0)
                 row["mean_deviation"] = float(np.nanmean(dev))
+                row["speed_weighted_deviation"] = float(np.sum(dev * ref_speed) / ref_speed.sum())
                 for region, m in masks.items():
                     if region != "all":
                         row[f"deviation_{region}"] = (
@@ -282,6 +285,9 @@ def summarise(table: pd.DataFrame, reference_name: str = "") -> pd.DataFrame:
                 else np.nan,
                 "mean_deviation": float(ok["mean_deviation"].mean()) if len(ok) else np.nan,
                 "sd_deviation": float(ok["mean_deviation"].std()) if len(ok) > 1 else np.nan,
+                "mean_speed_weighted_deviation": float(ok["speed_weighted_deviation"].mean())
+                if len(ok)
+                else np.nan,
                 "deviation_reference": reference_name,
             }
         )
