@@ -159,6 +159,7 @@ properties:
           max_time: {type: number, exclusiveMinimum: 0, default: 1800.0}
           progress_interval: {type: number, minimum: 0, default: 5.0}
           precondition: {type: boolean, default: true}
+          restarts: {type: integer, minimum: 0, maximum: 20, default: 2}
 
   scenarios:
     description: named simulations run on every sample (scenario name -> activity events [+ overrides])
