@@ -355,23 +355,24 @@ def track_displacements(
             f"{where}: {int(dup.sum())} spots share a (track, {col}); their positions are averaged",
             log,
         )
-    sel = tracks[np.isclose(tracks[col].to_numpy(float), t0) | np.isclose(tracks[col], t1)]
-    pos = sel.groupby(["track_id", np.isclose(sel[col].to_numpy(float), t1)])[["x", "y", "z"]]
-    pos = pos.mean().unstack(level=1)
-    complete = pos.notna().all(axis=1)
+    times = tracks[col].to_numpy(float)
+    xyz = ["x", "y", "z"]
+    at0 = tracks[np.isclose(times, t0)].groupby("track_id")[xyz].mean()
+    at1 = tracks[np.isclose(times, t1)].groupby("track_id")[xyz].mean()
+    common = at0.index.intersection(at1.index)
     eligible = per_track[per_track >= 2].index
-    missing = int(len(set(eligible)) - int(complete[complete.index.isin(eligible)].sum()))
+    missing = int(len(eligible) - len(common.intersection(eligible)))
     report["tracks_missing_time_point"] = missing
     if missing:
         _warn(f"{where}: {missing} tracks lack {col} {t0} or {t1}; excluded", log)
-    pos = pos[complete]
-    if len(pos) == 0:
+    if len(common) == 0:
         available = np.unique(tracks[col])[:10].tolist()
         raise InputError(
             f"{where}: no track has both {col} {t0} and {t1} (available {col}s: {available} ...)"
         )
-    start = np.column_stack([pos[(c, False)] for c in "xyz"])
-    end = np.column_stack([pos[(c, True)] for c in "xyz"])
+    start = at0.loc[common, xyz].to_numpy(float)
+    end = at1.loc[common, xyz].to_numpy(float)
+    pos = at0.loc[common]
     report["tracks_used"] = int(len(pos))
     synthetic = bool((tracks.get("source") == "synthetic").any()) if "source" in tracks else False
     return ObservedFlow(pos.index.to_numpy(np.int64), start, end, dt, synthetic, report=report)
@@ -382,26 +383,41 @@ def register_observations(
     mesh: Triangulation,
     transform: RigidTransform | Mapping | None = None,
     *,
+    refine: bool = False,
     where: str = "observations",
     log: Callable[[str], None] | None = None,
 ) -> tuple[RigidTransform, dict]:
     """The rigid transform of observations into the outline's (canonical) frame.
 
     With ``transform`` (the one applied to the points the shape was fitted
-    to), it is used as given; otherwise the points are registered to the
-    outline's vertices by :func:`~spharm_mech.surface.registration.rigid_register`
-    (proper rotations only; the median residual is reported).
+    to) it is used as given, or, with ``refine``, as the start of a
+    point-to-point ICP onto the outline's vertices. Without it the points are
+    registered by :func:`~spharm_mech.surface.registration.rigid_register`
+    (ICP from every PCA start, proper rotations only). An embryo outline is
+    nearly symmetric under half-turns, so that search can land on a flipped
+    pose with a small residual: a warning says so; prefer a given transform.
     """
+    from scipy.spatial import cKDTree
+
+    from spharm_mech.surface.registration import _icp
+
     if transform is not None:
         tr = transform_from_dict(transform, where)
-        moved = tr.apply(points)
-        check_units(moved, mesh, where, log=log)
-        return tr, {"registration": "given"}
+        check_units(tr.apply(points), mesh, where, log=log)
+        if not refine:
+            return tr, {"registration": "given"}
+        tree = cKDTree(mesh.verts)
+        tr = _icp(points, tree, mesh.verts, tr, point_features=None, iterations=100, tolerance=1e-7)
+        dist = tree.query(tr.apply(points))[0]
+        return tr, {"registration": "given+icp", "median_residual_um": float(np.median(dist))}
     check_units(points, mesh, where, log=log)
     tr, dist = rigid_register(points, mesh.verts)
     info = {"registration": "rigid_register", "median_residual_um": float(np.median(dist))}
-    if log:
-        log(f"{where}: registered to the outline, median residual {np.median(dist):.2f} um")
+    _warn(
+        f"{where}: registered by shape alone (median residual {np.median(dist):.2f} um); a "
+        "near-symmetric outline can be matched flipped - pass the points' transform if known",
+        log,
+    )
     return tr, info
 
 
@@ -410,6 +426,7 @@ def attach_to_surface(
     reference: SHShape,
     *,
     transform: RigidTransform | Mapping | None = None,
+    refine: bool = False,
     level: int = 6,
     max_distance: float = DEFAULT_MAX_DISTANCE,
     mesh: Triangulation | None = None,
@@ -423,7 +440,9 @@ def attach_to_surface(
     outline are flagged (and counted in ``report``), not removed.
     """
     mesh = mesh or reference.triangulate(level)
-    tr, info = register_observations(observed.start, mesh, transform, where=where, log=log)
+    tr, info = register_observations(
+        observed.start, mesh, transform, refine=refine, where=where, log=log
+    )
     start, end = tr.apply(observed.start), tr.apply(observed.end)
     proj = project_to_surface(reference, start, mesh=mesh)
     near = proj.distance <= max_distance
@@ -472,28 +491,42 @@ def map_cells(
     reference: SHShape,
     *,
     transform: RigidTransform | Mapping | None = None,
+    refine: bool = False,
+    surface: SHShape | None = None,
     level: int = 6,
     max_distance: float = DEFAULT_MAX_DISTANCE,
     where: str = "cells",
     log: Callable[[str], None] | None = None,
 ) -> ObservedCells:
-    """Register cells to the outline, project them onto it and score their a-p anisotropy.
+    """Register cells to an outline, project them onto it and score their a-p anisotropy.
 
-    The tissue plane of a cell is the outline's tangent plane at its projection
-    (normal of the reference surface there); see
-    :func:`~spharm_mech.analysis.strain.tensor_ap_anisotropy`.
+    Parameters
+    ----------
+    reference : SHShape
+        The undeformed outline (used for registration and as the default surface).
+    surface : SHShape, optional
+        The outline the cells lie on when segmented (e.g. the simulated or observed
+        shape at that time), sharing the reference's material parameterisation.
+        Centroids are projected onto it for their material point (θ, φ), and its
+        tangent plane there is the cell's tissue plane
+        (:func:`~spharm_mech.analysis.strain.tensor_ap_anisotropy`). Default: ``reference``.
     """
     from spharm_mech.analysis.flow import surface_frame_at
     from spharm_mech.analysis.strain import tensor_ap_anisotropy
 
     mesh = reference.triangulate(level)
+    surface = surface or reference
     points = table[["x", "y", "z"]].to_numpy(float)
-    tr, info = register_observations(points, mesh, transform, where=where, log=log)
+    tr, info = register_observations(points, mesh, transform, refine=refine, where=where, log=log)
     moved = tr.apply(points)
     rot = tr.matrix
     tensors = np.einsum("ij,njk,lk->nil", rot, tensors, rot)
-    proj = project_to_surface(reference, moved, mesh=mesh)
-    normal = surface_frame_at(reference.coeffs, proj.theta, proj.phi)["normal"]
+    proj = project_to_surface(
+        surface,
+        moved,
+        mesh=mesh if surface is reference else SHShape(surface.coeffs).triangulate(level),
+    )
+    normal = surface_frame_at(surface.coeffs, proj.theta, proj.phi)["normal"]
     ratio, elong = tensor_ap_anisotropy(tensors, normal)
     near = proj.distance <= max_distance
     out = table.copy()

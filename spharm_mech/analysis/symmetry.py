@@ -17,7 +17,8 @@ pick a pole; set it False to keep the map's own a-p asymmetry.
 
 Per replicate (:func:`~spharm_mech.analysis.indicators.flow_indicators`): the
 posterior-cap flow direction (dorsal if mean v_z > 0), the anterior one,
-the lateral flow towards the furrow, and the mean flow-angle deviation from an
+the lateral flow towards the furrow, and the mean flow-angle deviation (plain and
+speed-weighted) from an
 observation — the embryo-frame flow angles ψ compared at the same material
 points (the observation is projected onto the full outline for its (θ, φ)) — or,
 without an observation, from the unperturbed full-outline simulation.

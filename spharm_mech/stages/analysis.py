@@ -1,0 +1,363 @@
+"""File-in/file-out wrappers of the analysis: predicted fields, comparisons, symmetry study.
+
+Outputs (each function writes into ``out_dir``)::
+
+    predict_fields     fields.csv (per vertex), indicators.json, flow.png, anisotropy.png
+    compare_tracks     metrics.csv (tidy), points.csv, regions.png, flow.png,
+                       speed_histograms.png, rose.png, observed_interpolated.png, report.json
+    compare_cells      metrics.csv (tidy), cells.csv, anisotropy.png, report.json
+    make_synthetic     tracks.csv (plain), tracks_trackmate.csv, cells.csv, truth.json
+    run_symmetry_study replicates.csv, summary.csv, summary.json, symmetry.png
+
+Synthetic inputs are labelled ``synthetic`` in every table, JSON and figure title.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from spharm_mech.analysis.compare import compare_anisotropy, compare_flow
+from spharm_mech.analysis.flow import DEFAULT_DT, flow_on_triangulation, surface_frame_at
+from spharm_mech.analysis.indicators import flow_indicators
+from spharm_mech.analysis.observations import (
+    DEFAULT_MAX_DISTANCE,
+    attach_to_surface,
+    interpolate_on_surface,
+    map_cells,
+    read_cells,
+    read_tracks,
+    read_transform,
+    track_displacements,
+)
+from spharm_mech.analysis.regions import embryo_coordinates, regions_from_config
+from spharm_mech.analysis.strain import strain_at
+from spharm_mech.io.shp3 import read_shp3
+
+PathLike = str | os.PathLike
+
+
+def _log(log: Callable[[str], None] | None) -> Callable[[str], None]:
+    return log or (lambda line: None)
+
+
+def _json(path: Path, data: Mapping) -> None:
+    path.write_text(json.dumps(data, indent=2, default=lambda o: np.asarray(o).tolist()) + "\n")
+
+
+def predict_fields(
+    reference_path: PathLike,
+    deformed_path: PathLike,
+    out_dir: PathLike,
+    *,
+    dt: float = DEFAULT_DT,
+    level: int = 5,
+    log: Callable[[str], None] | None = None,
+) -> dict:
+    """Displacement, velocity, strain and a-p anisotropy of a simulated step on a mesh.
+
+    Returns the indicators (:func:`~spharm_mech.analysis.indicators.flow_indicators`).
+    """
+    from spharm_mech.analysis.plots import figure_anisotropy_map, figure_flow
+
+    log = _log(log)
+    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    flow, mesh = flow_on_triangulation(reference, deformed, level, dt)
+    strain = strain_at(reference, deformed, mesh.theta, mesh.phi)
+    ratio, elong = strain.ap_anisotropy()
+    coords = embryo_coordinates(flow.position, (mesh.verts[:, 0].min(), mesh.verts[:, 0].max()))
+    table = pd.DataFrame({"theta": flow.theta, "phi": flow.phi})
+    table[["x", "y", "z"]] = flow.position
+    table[["nx", "ny", "nz"]] = flow.normal
+    table[["dx", "dy", "dz"]] = flow.displacement
+    table["d_normal"] = flow.normal_displacement
+    table[["vx", "vy", "vz"]] = flow.tangential_velocity
+    table["speed"] = flow.speed
+    table["stretch1"], table["stretch2"] = strain.stretches[:, 0], strain.stretches[:, 1]
+    table["ap_ratio"], table["ap_elongation"] = ratio, elong
+    table["s"], table["alpha"] = coords.s, coords.alpha
+    table.to_csv(out / "fields.csv", index=False)
+    indicators = flow_indicators(reference, deformed, dt)
+    _json(
+        out / "indicators.json",
+        {"reference": str(reference_path), "deformed": str(deformed_path), **indicators},
+    )
+    figure_flow(out / "flow.png", flow.position, [("simulation", flow.tangential_velocity)])
+    figure_anisotropy_map(
+        out / "anisotropy.png",
+        flow.position,
+        elong,
+        "simulated a-p elongation w_ap / w_perp of initially round cells",
+    )
+    log(
+        f"predict: posterior {indicators['posterior_direction']} "
+        f"({indicators['posterior_vz']:+.4f} um/min), lateral->furrow "
+        f"{indicators['lateral_ventral_flow']:+.4f} um/min, ventral a-p elongation "
+        f"{indicators['ventral_ap_elongation']:.4f}"
+    )
+    return indicators
+
+
+def _regions(regions: Sequence[Mapping] | PathLike | None):
+    if regions is None or isinstance(regions, Sequence) and not isinstance(regions, str):
+        return regions_from_config(regions)
+    import yaml
+
+    data = yaml.safe_load(Path(regions).read_text())
+    return regions_from_config(data.get("regions") if isinstance(data, Mapping) else data)
+
+
+def compare_tracks(
+    reference_path: PathLike,
+    deformed_path: PathLike,
+    tracks_path: PathLike,
+    out_dir: PathLike,
+    *,
+    t0: float,
+    t1: float,
+    use_frames: bool | None = None,
+    minutes_per_unit: float | None = None,
+    transform_path: PathLike | None = None,
+    dt_sim: float = DEFAULT_DT,
+    regions: Sequence[Mapping] | PathLike | None = None,
+    max_distance: float = DEFAULT_MAX_DISTANCE,
+    n_boot: int = 200,
+    seed: int = 0,
+    figures: bool = True,
+    log: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """Compare a simulated step with tracked cells; returns the tidy metrics table."""
+    from spharm_mech.analysis import plots
+
+    log = _log(log)
+    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
+    regs = _regions(regions)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        tracks = read_tracks(tracks_path, log=log)
+        observed = track_displacements(
+            tracks,
+            t0,
+            t1,
+            use_frames=use_frames,
+            minutes_per_unit=minutes_per_unit,
+            where=str(tracks_path),
+            log=log,
+        )
+        transform = read_transform(transform_path) if transform_path else None
+        mesh = reference.triangulate(6)
+        observed = attach_to_surface(
+            observed,
+            reference,
+            transform=transform,
+            mesh=mesh,
+            max_distance=max_distance,
+            where=str(tracks_path),
+            log=log,
+        )
+    x_ext = (float(mesh.verts[:, 0].min()), float(mesh.verts[:, 0].max()))
+    result = compare_flow(
+        reference,
+        deformed,
+        observed,
+        dt_sim=dt_sim,
+        regions=regs,
+        n_boot=n_boot,
+        seed=seed,
+        x_extent=x_ext,
+    )
+    result.table.to_csv(out / "metrics.csv", index=False)
+    result.points.to_csv(out / "points.csv", index=False)
+    report = {
+        "source": "synthetic" if observed.synthetic else "observed",
+        "reference": str(reference_path),
+        "deformed": str(deformed_path),
+        "tracks": str(tracks_path),
+        "t0": t0,
+        "t1": t1,
+        "dt_obs_min": observed.dt,
+        "dt_sim_min": dt_sim,
+        **observed.report,
+        "warnings": [str(w.message) for w in caught],
+        "regions": [r.__dict__ for r in regs],
+    }
+    _json(out / "report.json", report)
+    if figures:
+        syn = observed.synthetic
+        plots.figure_regions(out / "regions.png", mesh.verts[::4], regs)
+        pts = result.points[result.points["near_surface"]]
+        pos = pts[["x", "y", "z"]].to_numpy()
+        plots.figure_flow(
+            out / "flow.png",
+            pos,
+            [
+                ("simulation", pts[["sim_vx", "sim_vy", "sim_vz"]].to_numpy()),
+                (
+                    f"{'synthetic ' if syn else ''}observation",
+                    pts[["obs_vx", "obs_vy", "obs_vz"]].to_numpy(),
+                ),
+            ],
+            synthetic=syn,
+        )
+        coarse = reference.triangulate(4)
+        vn = surface_frame_at(reference.coeffs, coarse.theta, coarse.phi)["normal"]
+        vi, _ = interpolate_on_surface(
+            pos, pts[["obs_vx", "obs_vy", "obs_vz"]].to_numpy(), coarse.verts, vn
+        )
+        plots.figure_flow(
+            out / "observed_interpolated.png",
+            coarse.verts,
+            [(f"{'synthetic ' if syn else ''}observation, interpolated", vi)],
+            synthetic=syn,
+        )
+        plots.figure_speed_histograms(
+            out / "speed_histograms.png", result.points, regs, synthetic=syn
+        )
+        plots.figure_rose(out / "rose.png", result.points, regs, synthetic=syn)
+    overall = result.table[result.table["region"] == "all"].set_index("metric")["value"]
+    log(
+        f"compare: {int(observed.near_surface.sum())} tracks, deviation "
+        f"{overall.get('mean_angular_deviation', np.nan):.1f} deg, inner product "
+        f"{overall.get('inner_product', np.nan):.3f}, FVE {overall.get('fve', np.nan):.3f}"
+    )
+    return result.table
+
+
+def compare_cells(
+    reference_path: PathLike,
+    deformed_path: PathLike,
+    cells_path: PathLike,
+    out_dir: PathLike,
+    *,
+    transform_path: PathLike | None = None,
+    max_distance: float = DEFAULT_MAX_DISTANCE,
+    n_boot: int = 200,
+    seed: int = 0,
+    log: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """Compare simulated a-p anisotropy with segmented cells; returns the tidy metrics table."""
+    from spharm_mech.analysis.plots import figure_anisotropy
+
+    log = _log(log)
+    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        table, tensors = read_cells(cells_path)
+        transform = read_transform(transform_path) if transform_path else None
+        cells = map_cells(
+            table,
+            tensors,
+            reference,
+            transform=transform,
+            max_distance=max_distance,
+            where=str(cells_path),
+            log=log,
+        )
+    result = compare_anisotropy(reference, deformed, cells, n_boot=n_boot, seed=seed)
+    result.table.to_csv(out / "metrics.csv", index=False)
+    result.cells.to_csv(out / "cells.csv", index=False)
+    _json(
+        out / "report.json",
+        {
+            "source": "synthetic" if cells.synthetic else "observed",
+            "cells": str(cells_path),
+            **cells.report,
+            "warnings": [str(w.message) for w in caught],
+        },
+    )
+    figure_anisotropy(out / "anisotropy.png", result.cells, synthetic=cells.synthetic)
+    return result.table
+
+
+def make_synthetic(
+    reference_path: PathLike,
+    truth_path: PathLike,
+    out_dir: PathLike,
+    *,
+    n_tracks: int = 300,
+    n_cells: int = 1000,
+    noise: float = 0.5,
+    cell_noise: float = 0.05,
+    seed: int = 0,
+) -> dict:
+    """Synthetic tracks (plain + TrackMate CSV) and cells from a *known* deformed shape.
+
+    ``truth_path`` must be a different run from the one the data will be compared
+    with (another resolution or parameter set); the tables say ``source = synthetic``.
+    """
+    from spharm_mech.analysis.synthetic import (
+        synthetic_cells,
+        synthetic_tracks,
+        write_trackmate_csv,
+    )
+
+    reference, truth = read_shp3(reference_path), read_shp3(truth_path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tracks = synthetic_tracks(reference, truth, n_tracks, noise=noise, seed=seed)
+    tracks.to_csv(out / "tracks.csv", index=False)
+    write_trackmate_csv(tracks, out / "tracks_trackmate.csv")
+    cells = synthetic_cells(reference, truth, n_cells, noise=cell_noise, seed=seed + 1)
+    cells.to_csv(out / "cells.csv", index=False)
+    info = {
+        "source": "synthetic",
+        "reference": str(reference_path),
+        "truth": str(truth_path),
+        "n_tracks": n_tracks,
+        "n_cells": n_cells,
+        "position_noise_um": noise,
+        "cell_axis_noise": cell_noise,
+        "seed": seed,
+        "times_min": [0.0, 5.0, 10.0],
+    }
+    _json(out / "truth.json", info)
+    return info
+
+
+def run_symmetry_study(
+    shape_path: PathLike,
+    out_dir: PathLike,
+    *,
+    config_path: PathLike | None = None,
+    n_replicates: int = 6,
+    lmax: int = 8,
+    perturbation: float = 0.5,
+    symmetric_activity: bool = True,
+    seed: int = 0,
+    log: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """The Fig. 4 study on a canonical ``.shp3`` (with gene fields); returns the summary.
+
+    The config (as for ``simulate``) gives the material, γ steps, solver and the
+    first activity event; without one, coarse constraint meshes (level 4) are used.
+    """
+    from spharm_mech.analysis.symmetry import symmetry_study
+    from spharm_mech.mechanics.config import load_simulation_config
+
+    shape = read_shp3(shape_path)
+    config, events = (None, [None]) if config_path is None else load_simulation_config(config_path)
+    _, summary = symmetry_study(
+        shape,
+        events[0],
+        config,
+        n_replicates,
+        lmax,
+        out_dir,
+        perturbation=perturbation,
+        symmetric_activity=symmetric_activity,
+        seed=seed,
+        log=log,
+    )
+    return summary
