@@ -97,3 +97,16 @@ def test_indicators_of_a_known_flow():
     ind = flow_indicators(egg, SHShape(egg.coeffs @ rot.T))
     assert ind["posterior_direction"] == "dorsal" and ind["anterior_direction"] == "ventral"
     assert ind["ventral_ap_elongation"] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_grid_method_matches_exact_evaluation():
+    egg = SHShape(egg_outline(12))
+    moved = SHShape(egg.coeffs * [1.02, 0.99, 1.0])
+    rng = np.random.default_rng(3)
+    theta = np.concatenate([np.arccos(rng.uniform(-1, 1, 500)), [1e-4, np.pi - 1e-4]])
+    phi = rng.uniform(-np.pi, np.pi, 502)
+    a = flow_at(egg, moved, theta, phi, method="exact")
+    b = flow_at(egg, moved, theta, phi, method="grid")
+    assert np.abs(a.position - b.position).max() < 0.05  # µm on a 460 µm egg
+    assert np.abs(a.displacement - b.displacement).max() < 0.01
+    assert np.abs(a.normal - b.normal).max() < 2e-3

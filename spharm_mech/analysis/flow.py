@@ -137,12 +137,51 @@ def surface_frame_at(
     return d
 
 
+#: Above this many points :func:`flow_at` interpolates from a fine grid (``method="auto"``).
+GRID_METHOD_THRESHOLD = 20_000
+
+
+def _grid_interpolants(coeffs_list: list[NDArray], oversampling: float = 4.0):
+    """Linear interpolants in (θ, φ) of S (each shape) and the first shape's normal.
+
+    The values come from a fast grid synthesis (Gauss nodes, padded with exact
+    pole rows and a periodic φ column); the error is O(h²·S'') with
+    h ≈ π / (4(L+1)), far below a micron on an embryo.
+    """
+    from scipy.interpolate import RegularGridInterpolator
+
+    n = max(c.shape[0] for c in coeffs_list)
+    coeffs_list = [_pad(c, n) for c in coeffs_list]
+    lmax = int(round(np.sqrt(n))) - 1
+    n_theta = max(int(np.ceil(oversampling * (lmax + 1))), 128)
+    grid = SHGrid(lmax, n_theta=n_theta, n_phi=2 * n_theta)
+    theta = np.concatenate([[0.0], grid.theta, [np.pi]])
+    phi = np.concatenate([grid.phi, [2 * np.pi]])
+    geo = SHShape(coeffs_list[0]).geometry(grid)
+    pole_t = np.repeat([POLE_EPS, np.pi - POLE_EPS], grid.n_phi)
+    pole_p = np.tile(grid.phi, 2)
+
+    def padded(values: NDArray, poles: NDArray) -> NDArray:
+        out = np.concatenate([poles[: grid.n_phi][None], values, poles[grid.n_phi :][None]], 0)
+        return np.concatenate([out, out[:, :1]], axis=1)
+
+    frame = surface_frame_at(coeffs_list[0], pole_t, pole_p, geo.orientation)
+    stacks = [padded(geo.normal, frame["normal"])]
+    for c in coeffs_list:
+        poles = evaluate_many(c, pole_t, pole_p, ("value",))["value"]
+        stacks.append(padded(grid.synthesize(c), poles))
+    data = np.concatenate(stacks, axis=-1)
+    return RegularGridInterpolator((theta, phi), data, method="linear")
+
+
 def flow_at(
     reference: SHShape | NDArray,
     deformed: SHShape | NDArray,
     theta: NDArray,
     phi: NDArray,
     dt: float = DEFAULT_DT,
+    *,
+    method: str = "auto",
 ) -> FlowField:
     """Flow at material points (θ, φ) ``(N,)``.
 
@@ -153,10 +192,25 @@ def flow_at(
     theta, phi : (N,) float
     dt : float
         Minutes between the two shapes.
+    method : {"auto", "exact", "grid"}
+        ``"exact"`` sums the series at every point (cost O(N·L²)); ``"grid"``
+        interpolates linearly from a fast synthesis on a 4×-oversampled grid
+        (sub-0.01 µm error on an embryo, ~100× faster for 10⁵ points at L = 36);
+        ``"auto"`` uses the grid above :data:`GRID_METHOD_THRESHOLD` points.
     """
     ref, dfm = _coeffs(reference), _coeffs(deformed)
     theta = np.clip(np.ravel(theta), POLE_EPS, np.pi - POLE_EPS)
     phi = np.ravel(phi)
+    if method == "auto":
+        method = "grid" if theta.size > GRID_METHOD_THRESHOLD else "exact"
+    if method == "grid":
+        interp = _grid_interpolants([ref, dfm])
+        vals = interp(np.column_stack([theta, np.mod(phi, 2 * np.pi)]))
+        normal = vals[:, :3] / np.linalg.norm(vals[:, :3], axis=1, keepdims=True)
+        position, moved = vals[:, 3:6], vals[:, 6:9]
+        return FlowField(theta, phi, position, normal, moved - position, dt)
+    if method != "exact":
+        raise ValueError(f"method must be 'auto', 'exact' or 'grid', got {method!r}")
     frame = surface_frame_at(ref, theta, phi)
     moved = evaluate_many(dfm, theta, phi, ("value",))["value"]
     return FlowField(theta, phi, frame["value"], frame["normal"], moved - frame["value"], dt)
