@@ -32,7 +32,9 @@ def _find(path):
 
 # an overlay (--configfile) removes a scenario of config/config.yaml by setting it to null
 if isinstance(config.get("scenarios"), dict):
-    config["scenarios"] = {k: v for k, v in config["scenarios"].items() if v is not None}
+    config["scenarios"] = {
+        k: v for k, v in config["scenarios"].items() if v is not None
+    }
 validate(config, "../schemas/config.schema.yaml")
 
 SAMPLES_FILE = _find(config["samples"])

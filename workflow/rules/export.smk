@@ -58,6 +58,7 @@ rule export_step:
         runtime=5,
     params:
         level=config["export"]["level"],
+        mirror=lambda wildcards: scenario_params(wildcards.scenario)["mirror"],
         version=PACKAGE_VERSION,
     script:
         "../scripts/export_mesh.py"

@@ -13,10 +13,12 @@ for _scenario in SCENARIOS:
             summary=f"results/{{sample}}/{_scenario}/summary.json",
             config=f"results/{{sample}}/{_scenario}/simulation.yaml",
             activity=f"results/{{sample}}/{_scenario}/activity.shp3",
+            activity_sidecar=f"results/{{sample}}/{_scenario}/activity.shp3.json",
             steps=expand(
-                "results/{{sample}}/{scenario}/{step}/shape.shp3",
+                "results/{{sample}}/{scenario}/{step}/{name}",
                 scenario=_scenario,
                 step=step_names(_scenario),
+                name=["shape.shp3", "shape.shp3.json", "summary.json"],
             ),
         log:
             f"results/logs/{{sample}}/simulate_{_scenario}.log",
@@ -106,6 +108,7 @@ rule plot_scenario:
         runtime=10,
     params:
         level=config["plot"]["level"],
+        mirror=lambda wildcards: scenario_params(wildcards.scenario)["mirror"],
         version=PACKAGE_VERSION,
     script:
         "../scripts/plot_scenario.py"

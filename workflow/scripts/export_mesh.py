@@ -1,6 +1,7 @@
 """Triangulated shape as VTK for ParaView: every field, curvature, normals per vertex.
 
-With ``--reference`` (the undeformed shape), also the displacement at each
+With ``--reference`` (the undeformed shape; ``--mirror``: its sagittal mirror
+projection, which is what the simulation starts from), also the displacement at each
 material point (fixed theta, phi): ``displacement`` (um, 3-vector),
 ``displacement_magnitude`` and ``displacement_normal`` (along the undeformed
 outward normal; negative = inward).
@@ -9,7 +10,14 @@ outward normal; negative = inward).
 from _common import run_script
 
 
-def run(shape: str, output: str, level: int, reference: str | None = None, log=print) -> None:
+def run(
+    shape: str,
+    output: str,
+    level: int,
+    reference: str | None = None,
+    mirror: bool = False,
+    log=print,
+) -> None:
     import numpy as np
 
     from spharm_mech.io.mesh import write_mesh
@@ -24,6 +32,10 @@ def run(shape: str, output: str, level: int, reference: str | None = None, log=p
     data["theta"], data["phi"] = tri.theta, tri.phi
     if reference:
         ref = read_shp3(reference)
+        if mirror:
+            from spharm_mech.surface.align import symmetrize
+
+            ref = symmetrize(ref)
         if ref.lmax != s.lmax:
             ref = ref.truncate(s.lmax)
         d = tri.verts - ref.positions(tri.theta, tri.phi)
@@ -41,17 +53,19 @@ def _args(p):
     p.add_argument("-o", "--output", required=True, help="output .vtk/.vtu/.ply")
     p.add_argument("--level", type=int, default=5, help="icosphere level (5: 20,480 triangles)")
     p.add_argument("--reference", help="undeformed .shp3: add per-vertex displacement")
+    p.add_argument("--mirror", action="store_true", help="mirror-project the reference first")
 
 
 def _smk(s, log):
-    ref = s.input.get("reference") if hasattr(s.input, "get") else None
-    run(s.input.shape, s.output.mesh, int(s.params.level), ref, log)
+    ref = s.input.get("reference")
+    mirror = bool(s.params.get("mirror", False))
+    run(s.input.shape, s.output.mesh, int(s.params.level), ref, mirror, log)
 
 
 run_script(
     __doc__,
     _args,
-    lambda a, log: run(a.shape, a.output, a.level, a.reference, log),
+    lambda a, log: run(a.shape, a.output, a.level, a.reference, a.mirror, log),
     _smk,
     globals(),
 )

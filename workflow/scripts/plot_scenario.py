@@ -3,7 +3,15 @@
 from _common import run_script
 
 
-def run(activity: str, final: str, activity_png: str, displacement_png: str, level: int, log=print):
+def run(
+    activity: str,
+    final: str,
+    activity_png: str,
+    displacement_png: str,
+    level: int,
+    mirror: bool = True,
+    log=print,
+):
     import numpy as np
 
     from spharm_mech.io.shp3 import read_shp3
@@ -14,6 +22,10 @@ def run(activity: str, final: str, activity_png: str, displacement_png: str, lev
     names = [n for n in ref.field_names if n.startswith("activity_")]
     plot_angular_maps(ref, names, activity_png)
     deformed = read_shp3(final)
+    if mirror:  # the simulation starts from the sagittal mirror projection
+        from spharm_mech.surface.align import symmetrize
+
+        ref = symmetrize(ref)
     grid = deformed.grid()
     d = grid.synthesize(deformed.coeffs - ref.truncate(deformed.lmax).coeffs)
     magnitude = grid.analyze(np.linalg.norm(d, axis=-1))
@@ -28,6 +40,7 @@ def _args(p):
     p.add_argument("--activity-png", required=True)
     p.add_argument("--displacement-png", required=True)
     p.add_argument("--level", type=int, default=4)
+    p.add_argument("--no-mirror", action="store_true", help="the run had mirror: false")
 
 
 run_script(
@@ -40,6 +53,7 @@ run_script(
         s.output.activity,
         s.output.displacement,
         int(s.params.level),
+        bool(s.params.mirror),
         log,
     ),
     globals(),
