@@ -70,7 +70,7 @@ def test_trackmate_writer_round_trip(tmp_path, egg_pair):
     tracks = synthetic_tracks(egg, moved, 20, noise=0.0)
     write_trackmate_csv(tracks, tmp_path / "tm.csv")
     back = read_tracks(tmp_path / "tm.csv")
-    assert back["source"].iloc[0] == "observed"  # TrackMate files carry no source column
+    assert (back["source"] == "synthetic").all()  # the extra source column survives
     assert back[["x", "y", "z"]].to_numpy() == pytest.approx(tracks[["x", "y", "z"]].to_numpy())
 
 

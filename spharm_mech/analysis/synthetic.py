@@ -98,7 +98,7 @@ def synthetic_tracks(
 
 
 def write_trackmate_csv(tracks: pd.DataFrame, path, *, frame_interval: float = 1.0) -> None:
-    """Write tracks as a TrackMate spots export (header + 3 label/unit rows)."""
+    """Write tracks as a TrackMate spots export (header + 3 label/unit rows, + ``source``)."""
     frame = np.rint(tracks["t"].to_numpy() / frame_interval).astype(int)
     body = pd.DataFrame(
         {
@@ -111,12 +111,13 @@ def write_trackmate_csv(tracks: pd.DataFrame, path, *, frame_interval: float = 1
             "POSITION_Z": tracks["z"].to_numpy(),
             "POSITION_T": tracks["t"].to_numpy(),
             "FRAME": frame,
+            "source": tracks["source"].to_numpy() if "source" in tracks else "synthetic",
         }
     )
     extra = [
-        ["Label", "Spot ID", "Track ID", "Quality", "X", "Y", "Z", "T", "Frame"],
-        ["Label", "Spot ID", "Track ID", "Quality", "X", "Y", "Z", "T", "Frame"],
-        ["", "", "", "(quality)", "(micron)", "(micron)", "(micron)", "(min)", ""],
+        ["Label", "Spot ID", "Track ID", "Quality", "X", "Y", "Z", "T", "Frame", "Source"],
+        ["Label", "Spot ID", "Track ID", "Quality", "X", "Y", "Z", "T", "Frame", "Source"],
+        ["", "", "", "(quality)", "(micron)", "(micron)", "(micron)", "(min)", "", ""],
     ]
     with open(path, "w") as fh:
         fh.write(",".join(body.columns) + "\n")
