@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from spharm_mech.mechanics.constraints import VitellineMembrane
 from spharm_mech.mechanics.energy import ShellEnergy, area, pull_back, volume
 from spharm_mech.sh.basis import degree_order
+from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import mirror_mask
 
 #: |ΔV|/V below which an iterate counts as feasible enough to restart from.
@@ -231,7 +232,10 @@ def minimise(
     grid = energy.grid
     orientation = energy.orientation
     ref_area = energy.reference.area
-    reference_positions = energy.reference.position
+    # the membrane is checked on a grid twice as fine as the energy's, so the surface between
+    # its points cannot bulge past the 0.01 µm tolerance of the final triangulated check
+    membrane_grid = SHGrid(grid.lmax, oversampling=2.0 * grid.oversampling)
+    reference_positions = membrane_grid.synthesize(energy.reference_coeffs)
     derivative_free = settings.algorithm.startswith("LN_")
     n = free.size
     state = {
@@ -297,7 +301,12 @@ def minimise(
     def membrane_constraint(y, grad):
         x = y * scale
         value, g, _ = _membrane_penalty(
-            membrane, grid, free.full(x), reference_positions, ref_area, margin=MEMBRANE_MARGIN
+            membrane,
+            membrane_grid,
+            free.full(x),
+            reference_positions,
+            ref_area,
+            margin=MEMBRANE_MARGIN,
         )
         if grad.size > 0:
             grad[:] = free.restrict(g) * membrane_scale * scale
