@@ -108,6 +108,10 @@ def run_benchmarks(stages: list[str], print_line: Callable[[str], None] = print)
             results["reconstruct"] = bench_from_points(
                 bdtnp / "geometry.txt", bdtnp / "dge.txt", print_line=print_line
             )
+    if "compare" in stages:
+        from spharm_mech.analysis.bench import bench_compare
+
+        results["compare"] = bench_compare()
     if "mechanics" in stages:
         original = DATA_DIR / "spharm_mech_original" / "vfi_result.shp3"
         if not original.is_file():

@@ -166,6 +166,87 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_predict(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.analysis import predict_fields
+
+    predict_fields(args.reference, args.deformed, args.output, dt=args.dt, level=args.level)
+    print(f"predicted flow and anisotropy: {args.output}")
+    return 0
+
+
+def _cmd_compare_tracks(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.analysis import compare_tracks
+
+    compare_tracks(
+        args.reference,
+        args.deformed,
+        args.tracks,
+        args.output,
+        t0=args.t0,
+        t1=args.t1,
+        use_frames=args.frames or None,
+        minutes_per_unit=args.minutes_per_unit,
+        transform_path=args.transform,
+        dt_sim=args.dt_sim,
+        regions=args.regions,
+        max_distance=args.max_distance,
+        n_boot=args.n_boot,
+        seed=args.seed,
+    )
+    print(f"flow comparison: {args.output}")
+    return 0
+
+
+def _cmd_compare_cells(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.analysis import compare_cells
+
+    compare_cells(
+        args.reference,
+        args.deformed,
+        args.cells,
+        args.output,
+        transform_path=args.transform,
+        max_distance=args.max_distance,
+        n_boot=args.n_boot,
+        seed=args.seed,
+    )
+    print(f"anisotropy comparison: {args.output}")
+    return 0
+
+
+def _cmd_synthetic_observations(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.analysis import make_synthetic
+
+    make_synthetic(
+        args.reference,
+        args.truth,
+        args.output,
+        n_tracks=args.n_tracks,
+        n_cells=args.n_cells,
+        noise=args.noise,
+        seed=args.seed,
+    )
+    print(f"synthetic observations (labelled synthetic): {args.output}")
+    return 0
+
+
+def _cmd_symmetry(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.analysis import run_symmetry_study
+
+    run_symmetry_study(
+        args.shape,
+        args.output,
+        config_path=args.config,
+        n_replicates=args.replicates,
+        lmax=args.lmax,
+        perturbation=args.perturbation,
+        symmetric_activity=not args.asymmetric_activity,
+        seed=args.seed,
+    )
+    print(f"symmetry study: {args.output}")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import os
 
@@ -328,12 +409,75 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, type=Path, help="output folder")
     p.set_defaults(func=_cmd_simulate)
 
+    p = sub.add_parser("predict", help="flow, strain and a-p anisotropy of a simulated step")
+    p.add_argument("reference", type=Path, help="undeformed .shp3")
+    p.add_argument("deformed", type=Path, help="a step's shape.shp3")
+    p.add_argument("-o", "--output", required=True, type=Path)
+    p.add_argument("--dt", type=float, default=10.0, help="minutes per step (velocity = u/dt)")
+    p.add_argument("--level", type=int, default=5, help="icosphere level of the output mesh")
+    p.set_defaults(func=_cmd_predict)
+
+    p = sub.add_parser("compare-tracks", help="simulated flow vs tracked cells, per region")
+    p.add_argument("reference", type=Path)
+    p.add_argument("deformed", type=Path)
+    p.add_argument("tracks", type=Path, help="TrackMate spots CSV or track_id,t,x,y,z CSV")
+    p.add_argument("-o", "--output", required=True, type=Path)
+    p.add_argument("--t0", type=float, required=True, help="first time point (or frame)")
+    p.add_argument("--t1", type=float, required=True, help="second time point (or frame)")
+    p.add_argument("--frames", action="store_true", help="t0/t1 are frame numbers")
+    p.add_argument("--minutes-per-unit", type=float, default=None)
+    p.add_argument("--transform", type=Path, default=None, help="JSON rigid transform to canonical")
+    p.add_argument("--dt-sim", type=float, default=10.0, help="minutes the simulated step spans")
+    p.add_argument("--regions", type=Path, default=None, help="YAML region definitions")
+    p.add_argument("--max-distance", type=float, default=20.0, help="um from the surface")
+    p.add_argument("--n-boot", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_compare_tracks)
+
+    p = sub.add_parser("compare-cells", help="simulated vs segmented-cell a-p anisotropy")
+    p.add_argument("reference", type=Path)
+    p.add_argument("deformed", type=Path)
+    p.add_argument("cells", type=Path, help="CSV of centroids + semi-axes or covariances")
+    p.add_argument("-o", "--output", required=True, type=Path)
+    p.add_argument("--transform", type=Path, default=None)
+    p.add_argument("--max-distance", type=float, default=20.0)
+    p.add_argument("--n-boot", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_compare_cells)
+
+    p = sub.add_parser(
+        "synthetic-observations", help="synthetic tracks and cells from a known deformed shape"
+    )
+    p.add_argument("reference", type=Path)
+    p.add_argument("truth", type=Path, help="deformed shape the observations follow")
+    p.add_argument("-o", "--output", required=True, type=Path)
+    p.add_argument("--n-tracks", type=int, default=300)
+    p.add_argument("--n-cells", type=int, default=1000)
+    p.add_argument("--noise", type=float, default=0.5, help="um of position noise")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_synthetic_observations)
+
+    p = sub.add_parser("symmetry", help="the Fig. 4 symmetry study (reduced/mirrored outlines)")
+    p.add_argument("shape", type=Path, help="canonical .shp3 with gene fields")
+    p.add_argument("-o", "--output", required=True, type=Path)
+    p.add_argument("--config", type=Path, default=None, help="simulation YAML")
+    p.add_argument("--replicates", type=int, default=6)
+    p.add_argument("--lmax", type=int, default=8)
+    p.add_argument("--perturbation", type=float, default=0.5, help="um, breaks exact symmetry")
+    p.add_argument(
+        "--asymmetric-activity",
+        action="store_true",
+        help="keep the gene-derived map as is (default: a-p symmetrised)",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_symmetry)
+
     p = sub.add_parser("bench", help="benchmarks against in-process baselines, as ratios")
     p.add_argument(
         "--stage",
         nargs="+",
         default=["sh"],
-        choices=["sh", "reconstruct", "mechanics"],
+        choices=["sh", "reconstruct", "mechanics", "compare"],
         help="which benchmarks to run",
     )
     p.set_defaults(func=_cmd_bench)
