@@ -166,6 +166,66 @@ class ShellEnergy:
         EnergyTerms
         """
         d = self.grid.synthesize_many(coeffs, DERIVS)
+        strain, bending, grads = self._grid_terms(d, gradient)
+        grad = pull_back(self.grid, grads) if gradient else None
+        # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
+        enclosed = float(
+            np.sum(_dot(d["value"], np.cross(d["theta"], d["phi"])) * self._pw)
+            * self.orientation
+            / 3.0
+        )
+        return EnergyTerms(strain + bending, strain, bending, grad, enclosed)
+
+    def at_volume(
+        self, coeffs: NDArray[np.float64], target_volume: float, gradient: bool = True
+    ) -> tuple[EnergyTerms, float]:
+        """Energy of the shell scaled about c₀₀ to enclose exactly ``target_volume``.
+
+        ``y = c₀₀ + λ (z − c₀₀)`` with ``λ = (V0 / V(z))^(1/3)``; the gradient is with
+        respect to ``z`` (chain rule through λ, ``dλ/dz = −λ² ∇V(y) / (3 V0)``), from one
+        synthesis and one transposed synthesis, like :meth:`__call__`.
+
+        Returns
+        -------
+        terms : EnergyTerms
+            Energies of ``y`` and the gradient w.r.t. ``z``; ``volume`` is that of ``y``.
+        lam : float
+            The scale factor λ (the caller rebuilds ``y`` from ``z`` with it).
+        """
+        dz = self.grid.synthesize_many(coeffs, DERIVS)
+        centre = np.asarray(coeffs[0], dtype=float)
+        offset = dz["value"] - centre  # the value grid of z − c₀₀ (y_00 = 1)
+        cross_z = np.cross(dz["theta"], dz["phi"])
+        vol_z = float(np.sum(_dot(offset, cross_z) * self._pw) * self.orientation / 3.0)
+        if not vol_z > 0:
+            nan = float("nan")
+            return EnergyTerms(nan, nan, nan, None, nan), nan
+        lam = float(np.cbrt(target_volume / vol_z))
+        dy = {k: lam * v for k, v in dz.items() if k != "value"}
+        dy["value"] = centre + lam * offset
+        strain, bending, grads = self._grid_terms(dy, gradient)
+        grad = None
+        if gradient:
+            # ⟨∂E/∂y, z − c₀₀⟩ through the grid (the transpose of synthesis is pull_back)
+            inner = sum(
+                float(np.sum(g * (offset if k == "value" else dz[k]))) for k, g in grads.items()
+            )
+            coef = -inner * lam**2 / (3.0 * target_volume)
+            pw = self._pw[..., None] * (self.orientation / 3.0)
+            cross_y = lam**2 * cross_z
+            vol_grads = {
+                "value": cross_y * pw,
+                "theta": np.cross(dy["phi"], dy["value"]) * pw,
+                "phi": np.cross(dy["value"], dy["theta"]) * pw,
+            }
+            combined = {k: lam * g for k, g in grads.items()}
+            for k, g in vol_grads.items():
+                combined[k] = combined.get(k, 0.0) + coef * g
+            grad = pull_back(self.grid, combined)
+        return EnergyTerms(strain + bending, strain, bending, grad, target_volume), lam
+
+    def _grid_terms(self, d: dict[str, NDArray], gradient: bool):
+        """Strain and bending energy from grid derivatives, and their grid gradients."""
         st, sp = d["theta"], d["phi"]
         E, F, G = _dot(st, st), _dot(st, sp), _dot(sp, sp)
         grads: dict[str, NDArray] = {}
@@ -192,16 +252,10 @@ class ShellEnergy:
                 grads["theta2"] = g_l[..., None] * a
                 grads["thetaphi"] = g_m[..., None] * a
                 grads["phi2"] = g_n[..., None] * a
-        grad = None
         if gradient:
             grads["theta"] = grads.get("theta", 0.0) + 2.0 * dE[..., None] * st + dF[..., None] * sp
             grads["phi"] = grads.get("phi", 0.0) + dF[..., None] * st + 2.0 * dG[..., None] * sp
-            grad = pull_back(self.grid, grads)
-        # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
-        enclosed = float(
-            np.sum(_dot(d["value"], np.cross(st, sp)) * self._pw) * self.orientation / 3.0
-        )
-        return EnergyTerms(strain + bending, strain, bending, grad, enclosed)
+        return strain, bending, grads
 
     def _strain(self, E, F, G, gradient):
         mu = self.material.shear_modulus

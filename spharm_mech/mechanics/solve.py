@@ -132,6 +132,10 @@ class SolverSettings:
         Budget in seconds; reaching it is reported as *not converged*.
     progress_interval : float
         Seconds between progress lines (0 = silent).
+    volume_by_scaling : bool
+        Keep the volume exactly by scaling every iterate about c₀₀ (the optimiser then
+        sees no equality constraint; the membrane stays an inequality). Otherwise the volume
+        is an augmented-Lagrangian equality.
     restarts : int
         How often to restart after an NLopt failure or roundoff stop.
     precondition : bool
@@ -149,6 +153,7 @@ class SolverSettings:
     progress_interval: float = 5.0
     precondition: bool = True
     restarts: int = 2
+    volume_by_scaling: bool = True
 
 
 @dataclass
@@ -237,6 +242,8 @@ def minimise(
     membrane_grid = SHGrid(grid.lmax, oversampling=2.0 * grid.oversampling)
     reference_positions = membrane_grid.synthesize(energy.reference_coeffs)
     derivative_free = settings.algorithm.startswith("LN_")
+    # exact volume by construction (scaling about c₀₀) unless another equality is present
+    by_scaling = settings.volume_by_scaling and target_area is None
     n = free.size
     state = {
         "evals": 0,
@@ -248,10 +255,21 @@ def minimise(
     }
     t0 = time.perf_counter()
 
+    def scaled_to_volume(x):
+        """Coefficients about c₀₀ scaled by λ so the enclosed volume is exactly the target."""
+        z = free.full(x)
+        vol_z = volume(z, grid, orientation, gradient=False)[0]
+        lam = np.cbrt(target_volume / vol_z) if vol_z > 0 else np.nan
+        coeffs = z.copy()
+        coeffs[1:] *= lam
+        return coeffs, z, lam
+
     def objective(y, grad):
         x = y * scale
-        coeffs = free.full(x)
-        terms = energy(coeffs, gradient=grad.size > 0)
+        if by_scaling:
+            terms, _ = energy.at_volume(free.full(x), target_volume, gradient=grad.size > 0)
+        else:
+            terms = energy(free.full(x), gradient=grad.size > 0)
         if not np.isfinite(terms.total):
             # a degenerate parameterisation (folded grid): stop and keep the last good iterate
             raise nlopt.ForcedStop("non-finite energy")
@@ -298,8 +316,26 @@ def minimise(
             grad[:] = free.restrict(g) * (eq_scale / target_area) * scale
         return eq_scale * (value - target_area) / target_area
 
+    def _scaled_membrane(x, grad):
+        coeffs, z, lam = scaled_to_volume(x)
+        value, g, _ = _membrane_penalty(
+            membrane, membrane_grid, coeffs, reference_positions, ref_area, margin=MEMBRANE_MARGIN
+        )
+        if grad.size > 0 and value == 0.0:
+            grad[:] = 0.0  # nothing outside the membrane: no need for the chain rule
+        elif grad.size > 0:
+            g_vol = volume(coeffs, grid, orientation)[1]
+            dz = z.copy()
+            dz[0] = 0.0
+            g_z = lam * g - (np.sum(g[1:] * dz[1:]) * lam**2 / (3.0 * target_volume)) * g_vol
+            g_z[0] = g[0]
+            grad[:] = free.restrict(g_z) * membrane_scale * scale
+        return value * membrane_scale
+
     def membrane_constraint(y, grad):
         x = y * scale
+        if by_scaling:  # the membrane sees the same (scaled) shell as the energy
+            return _scaled_membrane(x, grad)
         value, g, _ = _membrane_penalty(
             membrane,
             membrane_grid,
@@ -327,7 +363,8 @@ def minimise(
     y_start = free.free(start) / scale
     outer.set_lower_bounds(y_start - COEFFICIENT_BOUND / scale)
     outer.set_upper_bounds(y_start + COEFFICIENT_BOUND / scale)
-    outer.add_equality_constraint(volume_constraint, settings.volume_tolerance * eq_scale)
+    if not by_scaling:
+        outer.add_equality_constraint(volume_constraint, settings.volume_tolerance * eq_scale)
     if target_area is not None:
         outer.add_equality_constraint(area_constraint, settings.volume_tolerance * eq_scale)
     if membrane is not None:
@@ -379,10 +416,11 @@ def minimise(
             f"{label} restarting from the best iterate after '{attempts[-1]}' "
             f"at evaluation {state['evals']}"
         )
+    final = scaled_to_volume(x)[0] if by_scaling else free.full(x)
     targets = [(lambda c, g=True: volume(c, grid, orientation, g), target_volume)]
     if target_area is not None:
         targets.append((lambda c, g=True: area(c, grid, g), target_area))
-    coeffs = polish_equalities(free, free.full(x), targets)
+    coeffs = polish_equalities(free, final, targets)
     terms = energy(coeffs, gradient=False)
     vol = volume(coeffs, grid, orientation, gradient=False)[0]
     termination = " -> ".join(attempts)
