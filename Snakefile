@@ -18,6 +18,7 @@ include: "workflow/rules/reconstruct.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/export.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/viewer.smk"
 
 
 # include: "workflow/rules/analysis.smk"  # TODO: once spharm_mech.analysis exists
@@ -27,3 +28,4 @@ rule all:
     default_target: True
     input:
         final_outputs(),
+        viewer_outputs(),
