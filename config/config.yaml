@@ -75,6 +75,7 @@ simulation:
     progress_interval: 5.0 # seconds between progress lines in the log (0 = silent)
     precondition: true     # per-degree preconditioning of the free coefficients
     restarts: 2            # restarts after an NLopt failure or roundoff stop
+    volume_by_scaling: true # hold the volume exactly by scaling about c00 (else an AUGLAG equality)
 
 # Scenarios: each runs on every sample; events build the activity map; a scenario may
 # override gamma_steps, curvature_mode, reference_curvature, stiffness_ratio, stretch_ratio.

@@ -160,6 +160,7 @@ properties:
           progress_interval: {type: number, minimum: 0, default: 5.0}
           precondition: {type: boolean, default: true}
           restarts: {type: integer, minimum: 0, maximum: 20, default: 2}
+          volume_by_scaling: {type: boolean, default: true}
 
   scenarios:
     description: named simulations run on every sample (scenario name -> activity events [+ overrides])
