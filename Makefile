@@ -35,6 +35,12 @@ test: install
 test-all: install
 	@$(BIN)/python -m pytest -q tests
 
+# The workflow on a real single-node SLURM (installs slurm-wlm + munge; root only, else
+# skipped): config/test.yaml locally and via --executor slurm, outputs compared.
+.PHONY: test-slurm
+test-slurm: install
+	@bash tests/slurm/run_slurm_test.sh
+
 bench: install
 	@$(BIN)/spharm-mech bench
 
