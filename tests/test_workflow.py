@@ -217,6 +217,7 @@ def test_a_parameter_change_reruns_exactly_its_dependents(run, tmp_path):
         "plot_scenario": 1,
         "export_undeformed": 1,
         "export_step": 1,
+        "viewer": 1,
         "all": 1,
     }
     fit = overlay(tmp_path, "fit.yaml", {"reconstruct": {"smoothing": 1e-7}})
