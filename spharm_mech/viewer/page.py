@@ -429,7 +429,7 @@ _APP = r"""
     scene: {
       aspectmode: "data",
       xaxis: { visible: false }, yaxis: { visible: false }, zaxis: { visible: false },
-      camera: { eye: { x: 0.3, y: -1.25, z: -0.95 }, up: { x: 0, y: 0, z: 1 } }
+      camera: { eye: { x: 0.25, y: -1.0, z: -1.25 }, up: { x: 0, y: 0, z: 1 } }
     }
   };
   var plot = document.getElementById("plot");
