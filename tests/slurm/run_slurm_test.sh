@@ -221,7 +221,7 @@ mkdir -p "$SRC"
 cp -r "$ROOT/Snakefile" "$ROOT/workflow" "$ROOT/config" "$ROOT/spharm_mech" "$SRC/"
 find "$SRC" -name __pycache__ -prune -exec rm -rf {} +
 export PYTHONPATH="$SRC${PYTHONPATH:+:$PYTHONPATH}"
-case "$("$PY" -c 'import spharm_mech; print(spharm_mech.__file__)')" in
+case "$(cd "$WORK" && "$PY" -c 'import spharm_mech; print(spharm_mech.__file__)')" in
   "$SRC"/*) ;;
   *) say "FAIL: the package snapshot in $SRC does not shadow the installed spharm_mech"; exit 1 ;;
 esac
