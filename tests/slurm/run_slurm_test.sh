@@ -88,12 +88,20 @@ chmod 0755 "$WORK"
 CONF=/etc/slurm/slurm.conf
 BACKUP=""
 PIDS=()          # "name:pid" of every daemon this script started
+CHILD=""         # the snakemake run in progress
 cleanup() {
   local rc=$?
   trap - EXIT INT TERM
+  if [ -n "$CHILD" ] && kill -0 "$CHILD" 2>/dev/null; then
+    kill -TERM "$CHILD" 2>/dev/null   # snakemake cancels its SLURM jobs
+    for _ in $(seq 100); do kill -0 "$CHILD" 2>/dev/null || break; sleep 0.2; done
+    kill -0 "$CHILD" 2>/dev/null && kill -KILL "$CHILD" 2>/dev/null
+    say "stopped the snakemake run (pid $CHILD)"
+  fi
   # jobs left on the cluster this script started (an interrupted run) are ours to cancel
   if [[ " ${PIDS[*]} " == *" slurmctld:"* ]]; then
     squeue -h -o %i 2>/dev/null | xargs -r scancel 2>/dev/null || true
+    for _ in $(seq 60); do [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break; sleep 0.5; done
   fi
   # stop in reverse order of starting: slurmd, slurmctld, munged
   for ((i = ${#PIDS[@]} - 1; i >= 0; i--)); do
@@ -229,8 +237,14 @@ smk() {  # smk WORKDIR LOG ARGS...: the test config's default target in WORKDIR
   local dir="$1" log="$2"; shift 2
   mkdir -p "$dir"
   cp -r "$SRC/config" "$dir/config"
-  (cd "$dir" && "$PY" -m snakemake --snakefile "$SRC/Snakefile" --directory "$dir" \
-    --configfile "$SRC/config/test.yaml" "$@") >"$log" 2>&1
+  # in the background + wait, so that a TERM/INT to this script is handled at once
+  (cd "$dir" && exec "$PY" -m snakemake --snakefile "$SRC/Snakefile" --directory "$dir" \
+    --configfile "$SRC/config/test.yaml" "$@") >"$log" 2>&1 &
+  CHILD=$!
+  wait "$CHILD"
+  local rc=$?
+  CHILD=""
+  return "$rc"
 }
 t=$(date +%s)
 if ! smk "$WORK/local" "$WORK/local.log" --cores 2; then
