@@ -279,7 +279,10 @@ def minimise(
         state["evals"] += 1
         err = abs(terms.volume - target_volume) / target_volume
         if err <= FEASIBLE_VOLUME_ERROR and terms.total < state["best"]:
-            state["best"], state["best_x"] = terms.total, x.copy()
+            if membrane is None:
+                state["best"], state["best_x"] = terms.total, x.copy()
+            else:  # accepted once the membrane constraint at this x is seen to hold
+                state["pending"] = (x.copy(), terms.total)
         state["best_trace"].append(state["best"])
         now = time.perf_counter()
         if settings.progress_interval and now - state["last"] >= settings.progress_interval:
@@ -334,6 +337,15 @@ def minimise(
 
     def membrane_constraint(y, grad):
         x = y * scale
+        value = _membrane_value(x, grad)
+        pending = state.get("pending")
+        if pending is not None and value == 0.0 and np.array_equal(pending[0], x):
+            if pending[1] < state["best"]:
+                state["best"], state["best_x"] = pending[1], pending[0]
+        state["pending"] = None
+        return value
+
+    def _membrane_value(x, grad):
         if by_scaling:  # the membrane sees the same (scaled) shell as the energy
             return _scaled_membrane(x, grad)
         value, g, _ = _membrane_penalty(
