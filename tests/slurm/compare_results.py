@@ -4,7 +4,8 @@
 
 Compared: every *.csv (pandas, column by column), *.json (recursively), *.shp3 and
 *.yaml (text tokens: numbers numerically, the rest exactly) and *.vtk (meshio: points,
-cells, point data). Figures (*.png) and logs/benchmarks are not compared. Measured
+cells, point data). Figures (*.png), viewer pages (*.html) and logs/benchmarks are not
+compared. Measured
 timings (wall_time, time_*_s) are skipped: they differ between any two runs.
 
 Floats must agree within |a - b| <= rtol * max(|a|, |b|) + atol (rtol 1e-9, atol 1e-12

@@ -147,7 +147,7 @@ cat >"$CONF" <<EOF
 # spharm-mech test-slurm: single-node cluster of tests/slurm/run_slurm_test.sh
 # (written for one run; removed or restored by the script when it exits)
 ClusterName=spharmtest
-SlurmctldHost=$HOST
+SlurmctldHost=$HOST(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
@@ -177,7 +177,7 @@ InactiveLimit=0
 KillWait=10
 SlurmctldTimeout=60
 SlurmdTimeout=60
-NodeName=$HOST CPUs=2 RealMemory=$REALMEM State=UNKNOWN
+NodeName=$HOST NodeAddr=127.0.0.1 CPUs=2 RealMemory=$REALMEM State=UNKNOWN
 PartitionName=main Nodes=$HOST Default=YES MaxTime=INFINITE State=UP
 EOF
 say "wrote $CONF (node $HOST, CPUs=2, RealMemory=$REALMEM MB; state in $WORK)"
