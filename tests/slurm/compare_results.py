@@ -5,8 +5,8 @@
 Compared: every *.csv (pandas, column by column), *.json (recursively), *.shp3 and
 *.yaml (text tokens: numbers numerically, the rest exactly) and *.vtk (meshio: points,
 cells, point data). Figures (*.png), viewer pages (*.html) and logs/benchmarks are not
-compared. Measured
-timings (wall_time, time_*_s) are skipped: they differ between any two runs.
+compared. Measured timings (wall_time, timings_s, time_*_s) are skipped: they differ
+between any two runs.
 
 Floats must agree within |a - b| <= rtol * max(|a|, |b|) + atol (rtol 1e-9, atol 1e-12
 by default: both runs use 2 threads, but BLAS reductions may be scheduled differently
