@@ -32,9 +32,10 @@ from spharm_mech.surface.align import mirror_mask
 
 #: |ΔV|/V below which an iterate counts as feasible enough to restart from.
 FEASIBLE_VOLUME_ERROR = 1e-5
-#: Relative energy change over the last evaluations below which a failed line search is
-#: taken as convergence.
-STALL_TOLERANCE = 1e-8
+#: After a failed line search: if the last STALL_WINDOW energies all lie within this
+#: relative distance of the best feasible energy, the solve counts as converged.
+STALL_TOLERANCE = 1e-7
+STALL_WINDOW = 20
 #: Free coefficients stay within this many µm of their start (box bounds): keeps L-BFGS's
 #: first, gradient-sized steps from jumping to absurd shapes.
 COEFFICIENT_BOUND = 25.0
@@ -251,7 +252,7 @@ def minimise(
         "best": np.inf,
         "history": [],
         "best_x": None,
-        "best_trace": [],
+        "f_trace": [],
     }
     t0 = time.perf_counter()
 
@@ -283,7 +284,7 @@ def minimise(
                 state["best"], state["best_x"] = terms.total, x.copy()
             else:  # accepted once the membrane constraint at this x is seen to hold
                 state["pending"] = (x.copy(), terms.total)
-        state["best_trace"].append(state["best"])
+        state["f_trace"].append(terms.total)
         now = time.perf_counter()
         if settings.progress_interval and now - state["last"] >= settings.progress_interval:
             state["history"].append((state["evals"], terms.total, err))
@@ -410,13 +411,15 @@ def minimise(
         # best energy has stalled over the last stretch of evaluations
         if state["best_x"] is not None:
             x = state["best_x"]
-        trace = state["best_trace"]
-        window = max(100, len(trace) // 10)
-        if len(trace) > 2 * window:
-            earlier, latest = trace[-2 * window], trace[-1]
-            change = (earlier - latest) / max(abs(latest), 1e-300)
-            if change < STALL_TOLERANCE:
-                attempts[-1] += f" (stalled at a minimum: dE/E={change:.1e} over {window} evals)"
+        # converged only if the optimiser sits at the best feasible point: the last
+        # evaluations' energies agree with it (not merely "no feasible improvement", which
+        # also happens while it wanders through slightly infeasible, lower-energy points)
+        recent = np.array(state["f_trace"][-STALL_WINDOW:])
+        if state["best_x"] is not None and recent.size == STALL_WINDOW:
+            spread = float(np.max(np.abs(recent - state["best"])) / abs(state["best"]))
+            if spread < STALL_TOLERANCE:
+                attempts[-1] += f" (at the best feasible point: last {STALL_WINDOW} energies "
+                attempts[-1] += f"within {spread:.1e})"
                 code = 3
                 break
         budget_left = state["evals"] < settings.max_evaluations and (
