@@ -19,9 +19,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/export.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/viewer.smk"
-
-
-# include: "workflow/rules/analysis.smk"  # TODO: once spharm_mech.analysis exists
+include: "workflow/rules/analysis.smk"
 
 
 rule all:

@@ -46,6 +46,41 @@ plot:
 export:
   level: 5          # icosphere level (5 -> 20,480 triangles)
 
+# Predicted fields of each scenario's last gamma step: flow and a-p anisotropy.
+analysis:
+  dt: 10.0          # minutes from the undeformed shape to the last gamma step (velocity = displacement / dt)
+  level: 5          # icosphere level of the predicted-fields table and figures
+
+# Synthetic tracks/cells of synthetic samples, from a different run than the one they are
+# compared with (the scenario's first gamma step, else another scenario's last step).
+observations:
+  n_tracks: 300     # tracked cells (times 0, 5, 10 min)
+  n_cells: 1000     # segmented cells
+  noise: 0.5        # SD of the position noise, um
+  cell_noise: 0.05  # relative noise on the cell semi-axes
+  seed: 0           # random seed
+
+# Predictions vs observations: the synthetic ones and the samples table's tracks/cells.
+compare:
+  t0: 0.0               # first time point of the tracks compared (minutes, or frames)
+  t1: 10.0              # second time point
+  use_frames: null      # true: t0/t1 are frames; null: frames only if the tracks have no times
+  minutes_per_unit: null  # minutes per time unit (or frame) of the tracks (null: 1)
+  max_distance: 20.0    # farthest an observation may be from the surface, um (farther: warned, dropped)
+  n_boot: 200           # bootstrap resamples of the confidence intervals
+  seed: 0               # bootstrap seed
+
+# Symmetry study per sample (paper Fig. 4): sphere, 1-4 coefficient reductions, full and
+# a-p mirrored outlines x replicates, each simulated with the scenario's mechanics.
+symmetry:
+  enabled: true
+  scenario: null          # scenario whose mechanics and first event are used (null: the first)
+  replicates: 3           # replicates per outline (paper: 6)
+  lmax: 8                 # SH degree of the study's outlines
+  perturbation: 0.5       # SD of the seeded random coefficient perturbation, um
+  symmetric_activity: true  # activity map mirrored a-p for the a-p symmetric outlines
+  seed: 0                 # base seed of the perturbations
+
 # Shell mechanics shared by all scenarios: the paper's VFI run (DESIGN §5).
 simulation:
   material:

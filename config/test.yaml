@@ -1,6 +1,9 @@
 # Small overlay of config/config.yaml for the end-to-end test (tests/test_workflow.py):
 #   snakemake --cores 2 --configfile config/test.yaml
 # Low Lmax, few nuclei, coarse membrane/intersection meshes, one gamma step.
+# one thread per simulation: the two scenarios and the symmetry study run side by side
+threads:
+  simulate: 1
 synthetic:
   lmax: 8
   n_nuclei: 1500
@@ -14,6 +17,16 @@ plot:
   level: 3
 export:
   level: 3
+analysis:
+  level: 4
+observations:
+  n_tracks: 150
+  n_cells: 300
+compare:
+  n_boot: 50
+symmetry:
+  replicates: 2
+  lmax: 6
 simulation:
   gamma_steps: [2.0]
   membrane_level: 4

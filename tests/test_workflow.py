@@ -109,6 +109,37 @@ def test_every_target_exists_with_log_and_benchmark(run):
             "figures/displacement.png",
         ]:
             assert (results / scenario / rel).stat().st_size > 0, f"{scenario}/{rel}"
+    for scenario in ("vf", "meso"):
+        for rel in [
+            "predict/fields.csv",
+            "predict/indicators.json",
+            "predict/flow.png",
+            "predict/anisotropy.png",
+            "observations/synthetic/tracks.csv",
+            "observations/synthetic/tracks_trackmate.csv",
+            "observations/synthetic/cells.csv",
+            "observations/synthetic/truth.json",
+            *(
+                f"compare/synthetic/tracks/{name}"
+                for name in (
+                    "metrics.csv",
+                    "points.csv",
+                    "report.json",
+                    "regions.png",
+                    "flow.png",
+                    "speed_histograms.png",
+                    "rose.png",
+                    "observed_interpolated.png",
+                )
+            ),
+            "compare/synthetic/cells/metrics.csv",
+            "compare/synthetic/cells/cells.csv",
+            "compare/synthetic/cells/anisotropy.png",
+        ]:
+            assert (results / scenario / rel).stat().st_size > 0, f"{scenario}/{rel}"
+        assert not list((results / scenario).rglob(".reference_mirrored*"))
+    for rel in ["replicates.csv", "summary.csv", "summary.json", "symmetry.png"]:
+        assert (results / "symmetry" / rel).stat().st_size > 0, f"symmetry/{rel}"
     logs = list((run / "results" / "logs" / "synthetic").glob("*.log"))
     benchmarks = list((run / "results" / "benchmarks" / "synthetic").glob("*.tsv"))
     assert len(logs) == len(benchmarks) >= 15
@@ -189,12 +220,146 @@ def test_step_mesh_carries_the_displacement(run):
     assert mag[act > 0.5].mean() > mag[act < 0.1].mean()
 
 
+def test_predicted_fields_are_the_displacement_from_the_mirrored_start(run):
+    from spharm_mech.io.shp3 import read_shp3
+    from spharm_mech.surface.align import symmetrize
+
+    for scenario in ("vf", "meso"):
+        base = run / "results" / "synthetic" / scenario
+        fields = pd.read_csv(base / "predict" / "fields.csv")
+        assert len(fields) == 10 * 4**4 + 2  # analysis.level 4 icosphere
+        # recompute: the simulation started from the mirror projection (mirror: true)
+        ref = symmetrize(read_shp3(base / "activity.shp3"))
+        step = read_shp3(base / "step00_gamma2" / "shape.shp3")
+        theta, phi = fields["theta"].to_numpy(), fields["phi"].to_numpy()
+        d = step.positions(theta, phi) - ref.positions(theta, phi)
+        assert np.allclose(fields[["dx", "dy", "dz"]].to_numpy(), d, atol=1e-6)
+        v = fields[["vx", "vy", "vz"]].to_numpy()
+        assert np.allclose(np.linalg.norm(v, axis=1), fields["speed"])
+        # velocity = tangential displacement / dt (analysis.dt = 10 min)
+        n = fields[["nx", "ny", "nz"]].to_numpy()
+        assert np.allclose(np.einsum("ij,ij->i", v, n), 0, atol=1e-6)
+        assert np.all(np.linalg.norm(v, axis=1) <= np.linalg.norm(d, axis=1) / 10 + 1e-9)
+        indicators = json.loads((base / "predict" / "indicators.json").read_text())
+        assert indicators["reference_mirrored"] is True and indicators["dt"] == 10.0
+        assert indicators["posterior_direction"] in ("dorsal", "ventral")
+        assert np.isfinite(indicators["lateral_ventral_flow"])
+
+
+def test_comparisons_with_synthetic_observations_from_another_run(run):
+    results = run / "results" / "synthetic"
+    regions = {"all", "lateral-anterior", "ventro-lateral", "posterior"}
+    for scenario in ("vf", "meso"):
+        base = results / scenario
+        truth = json.loads((base / "observations" / "synthetic" / "truth.json").read_text())
+        # generated from a different run than the one compared with (its last step)
+        assert truth["source"] == "synthetic"
+        other = "meso" if scenario == "vf" else "vf"
+        assert truth["truth"] == f"results/synthetic/{other}/step00_gamma2/shape.shp3"
+        assert truth["n_tracks"] == 150 and truth["n_cells"] == 300
+        plain = pd.read_csv(base / "observations" / "synthetic" / "tracks.csv")
+        assert plain["track_id"].nunique() == 150
+        flow = pd.read_csv(base / "compare" / "synthetic" / "tracks" / "metrics.csv")
+        assert set(flow["source"]) == {"synthetic"}
+        assert set(flow["region"]) == regions
+        overall = flow[flow["region"] == "all"].set_index("metric")
+        for metric in ("mean_angular_deviation", "inner_product", "fve"):
+            assert np.isfinite(overall.loc[metric, "value"]), metric
+        assert 0 <= overall.loc["mean_angular_deviation", "value"] <= 180
+        assert -1 <= overall.loc["inner_product", "value"] <= 1
+        assert 100 <= overall.loc["inner_product", "n"] <= 150  # the TrackMate file's tracks
+        lo, hi = overall.loc["inner_product", ["ci_low", "ci_high"]]
+        assert lo <= overall.loc["inner_product", "value"] <= hi
+        cells = pd.read_csv(base / "compare" / "synthetic" / "cells" / "metrics.csv")
+        assert set(cells["source"]) == {"synthetic"}
+        r = cells[(cells["region"] == "all") & (cells["metric"] == "pearson_r")]["value"]
+        assert len(r) == 1 and -1 <= float(r.iloc[0]) <= 1
+        assert len(pd.read_csv(base / "compare" / "synthetic" / "cells" / "cells.csv")) > 250
+
+
+def test_user_tracks_and_cells_are_registered_like_the_points(run, tmp_path):
+    """Samples-table tracks/cells in the microscope frame: the alignment that put the
+    points in the canonical frame registers them; the metrics then equal those of the
+    same observations given in the canonical frame."""
+    work = tmp_path / "observed"
+    shutil.copytree(run, work, symlinks=True)
+    base = work / "results" / "synthetic" / "vf"
+    alignment = json.loads((work / "results" / "synthetic" / "shape.shp3.json").read_text())
+    rot = np.array(alignment["alignment"]["rotation"])
+    trans = np.array(alignment["alignment"]["translation"])
+    assert np.linalg.norm(trans) > 1  # a real registration is needed
+
+    def to_raw(table, cols, shift=True):  # x_raw = R^T (x_canonical - t)
+        xyz = table[list(cols)].to_numpy()
+        table[list(cols)] = (xyz - (trans if shift else 0)) @ rot
+        return table
+
+    tracks = pd.read_csv(base / "observations" / "synthetic" / "tracks.csv")
+    to_raw(tracks, ("x", "y", "z")).to_csv(work / "tracks_raw.csv", index=False)
+    cells = pd.read_csv(base / "observations" / "synthetic" / "cells.csv")
+    to_raw(cells, ("x", "y", "z"))
+    for k in (1, 2, 3):
+        to_raw(cells, (f"axis{k}_x", f"axis{k}_y", f"axis{k}_z"), shift=False)
+    cells.to_csv(work / "cells_raw.csv", index=False)
+    (work / "config" / "samples.tsv").write_text(
+        "sample\tpoints\tgenes\tmesh\ttracks\tcells\n"
+        "synthetic\tsynthetic\t\t\ttracks_raw.csv\tcells_raw.csv\n"
+    )
+    targets = [
+        "results/synthetic/vf/compare/observed/tracks/metrics.csv",
+        "results/synthetic/vf/compare/observed/cells/metrics.csv",
+    ]
+    res = snakemake(work, *targets, "--allowed-rules", "compare_tracks", "compare_cells")
+    assert res.returncode == 0, res.stderr[-3000:]
+    for kind in ("tracks", "cells"):
+        got = pd.read_csv(base / "compare" / "observed" / kind / "metrics.csv")
+        want = pd.read_csv(base / "compare" / "synthetic" / kind / "metrics.csv")
+        assert got[["region", "metric", "n"]].equals(want[["region", "metric", "n"]]), kind
+        assert np.allclose(got["value"], want["value"], rtol=1e-6, atol=1e-9, equal_nan=True)
+        report = json.loads((base / "compare" / "observed" / kind / "report.json").read_text())
+        assert report["source"] == "synthetic"  # the file's own label is kept
+
+
+def test_symmetry_study_has_the_replicates_per_outline(run):
+    base = run / "results" / "synthetic" / "symmetry"
+    summary = pd.read_csv(base / "summary.csv")
+    outlines = {"sphere", "1-coef", "2-coef", "3-coef", "4-coef", "full"}
+    outlines |= {"posterior-mirrored", "anterior-mirrored"}
+    assert set(summary["outline"]) == outlines and len(summary) == len(outlines)
+    assert (summary["n_replicates"] == 2).all()  # symmetry.replicates of config/test.yaml
+    replicates = pd.read_csv(base / "replicates.csv")
+    assert replicates.groupby("outline").size().to_dict() == dict.fromkeys(outlines, 2)
+    assert replicates["seed"].nunique() == len(replicates)  # each replicate its own seed
+    ok = replicates[~replicates["failed"].astype(bool)]
+    counts = ok.groupby("outline")["posterior_direction"].apply(lambda s: (s == "dorsal").sum())
+    assert (summary.set_index("outline")["posterior_dorsal"] >= 0).all()
+    assert counts.reindex(summary["outline"]).fillna(0).to_numpy().tolist() == (
+        summary["posterior_dorsal"].tolist()
+    )
+    # the study used the first scenario's mechanics, exactly as its simulation did
+    used = yaml.safe_load((base / "simulation.yaml").read_text())
+    vf = run / "results" / "synthetic" / "vf" / "simulation.yaml"
+    assert used == yaml.safe_load(vf.read_text())
+    symmetric = summary.set_index("outline")["ap_symmetric_base"]
+    assert symmetric["sphere"] and symmetric["posterior-mirrored"] and not symmetric["full"]
+
+
 def test_report_has_the_figures(run):
     res = snakemake(run, "--report", "results/report.html")
     assert res.returncode == 0, res.stderr[-3000:]
     html = (run / "results" / "report.html").read_text(errors="replace")
     assert len(html) > 100_000
-    for name in ("displacement.png", "activity.png", "map_mean_curvature.png", "steps.csv"):
+    for name in (
+        "displacement.png",
+        "activity.png",
+        "map_mean_curvature.png",
+        "steps.csv",
+        "anisotropy.png",
+        "rose.png",
+        "speed_histograms.png",
+        "symmetry.png",
+        "metrics.csv",
+    ):
         assert name in html, name
 
 
@@ -218,8 +383,20 @@ def test_a_parameter_change_reruns_exactly_its_dependents(run, tmp_path):
         "export_undeformed": 1,
         "export_step": 1,
         "viewer": 1,
+        "predict": 1,
+        # vf's observations: its start changed; meso's: generated from vf's last step
+        "synthetic_observations": 2,
+        "compare_tracks": 2,
+        "compare_cells": 2,
+        "symmetry_study": 1,  # it uses vf's mechanics (the first scenario)
         "all": 1,
     }
+    sym = overlay(tmp_path, "sym.yaml", {"symmetry": {"replicates": 3}})
+    res = snakemake(run, "-n", configfiles=(TEST_CONFIG, sym))
+    assert job_counts(res.stdout) == {"symmetry_study": 1, "all": 1}
+    t1 = overlay(tmp_path, "t1.yaml", {"compare": {"t1": 5.0}})
+    res = snakemake(run, "-n", configfiles=(TEST_CONFIG, t1))
+    assert job_counts(res.stdout) == {"compare_tracks": 2, "all": 1}
     fit = overlay(tmp_path, "fit.yaml", {"reconstruct": {"smoothing": 1e-7}})
     res = snakemake(run, "-n", configfiles=(TEST_CONFIG, fit))
     counts = job_counts(res.stdout)
@@ -240,6 +417,11 @@ def test_a_parameter_change_reruns_exactly_its_dependents(run, tmp_path):
         (
             "results/synthetic/vf/mesh/step00_gamma2.vtk",
             "export_step",
+            ["results/synthetic/vf/step00_gamma2/shape.shp3", "results/synthetic/vf/activity.shp3"],
+        ),
+        (
+            "results/synthetic/vf/predict/fields.csv",
+            "predict",
             ["results/synthetic/vf/step00_gamma2/shape.shp3", "results/synthetic/vf/activity.shp3"],
         ),
     ],
@@ -273,7 +455,18 @@ def test_scripts_run_by_hand(run, tmp_path):
     )
     assert res.returncode == 0, res.stderr
     assert out.read_text() == (run / "results" / "synthetic" / "measurements.csv").read_text()
-    for name in ("reconstruct", "simulate", "export_mesh", "plot_shape", "synthetic_embryo"):
+    for name in (
+        "reconstruct",
+        "simulate",
+        "export_mesh",
+        "plot_shape",
+        "synthetic_embryo",
+        "predict",
+        "synthetic_observations",
+        "compare_tracks",
+        "compare_cells",
+        "symmetry_study",
+    ):
         res = subprocess.run(
             [sys.executable, ROOT / "workflow" / "scripts" / f"{name}.py", "--help"],
             capture_output=True,

@@ -110,6 +110,9 @@ def sample_outputs(sample):
         out.append(f"results/{sample}/input/truth_measurements.csv")
     for scenario in SCENARIOS:
         out += scenario_outputs(sample, scenario)
+        out += analysis_outputs(sample, scenario)
+    if config["symmetry"]["enabled"]:
+        out += [f"results/{sample}/symmetry/summary.csv"]
     return out
 
 
@@ -128,3 +131,95 @@ def scenario_outputs(sample, scenario):
 
 def final_outputs():
     return [path for sample in SAMPLES for path in sample_outputs(sample)]
+
+
+# ------------------------------------------------------------------------- analysis
+wildcard_constraints:
+    source=r"synthetic|observed",
+
+
+def final_step_shape(sample, scenario):
+    return f"results/{sample}/{scenario}/{step_names(scenario)[-1]}/shape.shp3"
+
+
+def synthetic_truth(sample, scenario):
+    """The run the synthetic observations of ``scenario`` are generated from.
+
+    Never the run they are compared with (its last gamma step): the first gamma step
+    of the same scenario when it has several, else the last step of another scenario.
+    """
+    steps = step_names(scenario)
+    if len(steps) > 1:
+        return f"results/{sample}/{scenario}/{steps[0]}/shape.shp3"
+    others = [s for s in SCENARIOS if s != scenario]
+    if not others:
+        _fail(
+            f"scenarios: {scenario}: synthetic observations need a different truth run: "
+            "give it two or more gamma_steps, or add another scenario"
+        )
+    return final_step_shape(sample, others[0])
+
+
+def observation_file(wildcards, kind):
+    """Tracks/cells compared with: the synthetic ones, or the samples-table file."""
+    if wildcards.source == "synthetic":
+        name = "tracks_trackmate.csv" if kind == "tracks" else "cells.csv"
+        return f"results/{wildcards.sample}/{wildcards.scenario}/observations/synthetic/{name}"
+    return SAMPLES[wildcards.sample][kind]
+
+
+def observation_inputs(wildcards, kind):
+    """The observations file; user files also the shape's sidecar (its alignment)."""
+    out = {kind: observation_file(wildcards, kind)}
+    if wildcards.source == "observed":
+        out["sidecar"] = f"results/{wildcards.sample}/shape.shp3.json"
+    return out
+
+
+def track_figure(name):
+    return report(
+        f"results/{{sample}}/{{scenario}}/compare/{{source}}/tracks/{name}.png",
+        caption=f"../report/compare_tracks_{name}.rst",
+        category="Comparison",
+        subcategory="{scenario}",
+        labels={
+            "sample": "{sample}",
+            "scenario": "{scenario}",
+            "source": "{source}",
+            "figure": name.replace("_", " "),
+        },
+    )
+
+
+def symmetry_scenario():
+    return config["symmetry"]["scenario"] or SCENARIOS[0]
+
+
+def observation_sources(sample):
+    row = SAMPLES[sample]
+    return {
+        "tracks": (["synthetic"] if is_synthetic(sample) else [])
+        + (["observed"] if row["tracks"] else []),
+        "cells": (["synthetic"] if is_synthetic(sample) else [])
+        + (["observed"] if row["cells"] else []),
+    }
+
+
+def analysis_outputs(sample, scenario):
+    base = f"results/{sample}/{scenario}"
+    out = [
+        f"{base}/predict/fields.csv",
+        f"{base}/predict/flow.png",
+        f"{base}/predict/anisotropy.png",
+    ]
+    sources = observation_sources(sample)
+    out += [f"{base}/compare/{src}/tracks/metrics.csv" for src in sources["tracks"]]
+    out += [f"{base}/compare/{src}/cells/metrics.csv" for src in sources["cells"]]
+    return out
+
+
+if config["symmetry"]["scenario"] not in (None, *SCENARIOS):
+    _fail(
+        f"symmetry.scenario: {config['symmetry']['scenario']!r} is not one of the "
+        f"scenarios {SCENARIOS}"
+    )

@@ -119,6 +119,55 @@ properties:
     properties:
       level: {type: integer, minimum: 1, maximum: 7, default: 5}
 
+  analysis:
+    description: predicted fields of each scenario's last gamma step (spharm_mech.stages.analysis.predict_fields)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      dt: {type: number, exclusiveMinimum: 0, default: 10.0}
+      level: {type: integer, minimum: 1, maximum: 7, default: 5}
+
+  observations:
+    description: synthetic tracks and cells of synthetic samples (spharm_mech.stages.analysis.make_synthetic)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      n_tracks: {type: integer, minimum: 10, maximum: 1000000, default: 300}
+      n_cells: {type: integer, minimum: 10, maximum: 1000000, default: 1000}
+      noise: {type: number, minimum: 0, default: 0.5}
+      cell_noise: {type: number, minimum: 0, default: 0.05}
+      seed: {type: integer, minimum: 0, default: 0}
+
+  compare:
+    description: predictions vs tracked/segmented cells (compare_tracks, compare_cells)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      t0: {type: number, default: 0.0}
+      t1: {type: number, default: 10.0}
+      use_frames: {type: [boolean, "null"], default: null}
+      minutes_per_unit: {type: [number, "null"], exclusiveMinimum: 0, default: null}
+      max_distance: {type: number, exclusiveMinimum: 0, default: 20.0}
+      n_boot: {type: integer, minimum: 0, maximum: 100000, default: 200}
+      seed: {type: integer, minimum: 0, default: 0}
+
+  symmetry:
+    description: the symmetry study of each sample (paper Fig. 4; run_symmetry_study)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true}
+      scenario: {type: [string, "null"], pattern: "^[A-Za-z0-9_-]+$", default: null}
+      replicates: {type: integer, minimum: 1, maximum: 100, default: 6}
+      lmax: {type: integer, minimum: 4, maximum: 36, default: 8}
+      perturbation: {type: number, minimum: 0, default: 0.5}
+      symmetric_activity: {type: boolean, default: true}
+      seed: {type: integer, minimum: 0, default: 0}
+
   simulation:
     description: mechanics shared by all scenarios (SimulationConfig; a scenario may override some keys)
     type: object

@@ -94,3 +94,64 @@ def run_script(
     set_threads(args.threads)
     with logged(args.log) as log:
         from_args(args, log)
+
+
+@contextlib.contextmanager
+def started_from(reference: str, mirror: bool, out_dir: str):
+    """The undeformed shape a simulation really started from, as a file path.
+
+    With ``mirror`` the simulation starts from the sagittal mirror projection of the
+    scenario's ``activity.shp3`` (spharm_mech.mechanics.simulate), so displacements
+    must be taken from that projection: it is written next to the outputs for the
+    duration of the call, and the JSON outputs name the original file (with
+    ``"reference_mirrored": true``).
+    """
+    if not mirror:
+        yield reference
+        return
+    from spharm_mech.io.shp3 import read_shp3, write_shp3
+    from spharm_mech.surface.align import symmetrize
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / ".reference_mirrored.shp3"
+    write_shp3(symmetrize(read_shp3(reference)), tmp, sidecar=False)
+    try:
+        yield str(tmp)
+    finally:
+        tmp.unlink(missing_ok=True)
+        for path in out.glob("*.json"):
+            data = json.loads(path.read_text())
+            if isinstance(data, dict) and data.get("reference") == str(tmp):
+                data["reference"] = str(reference)
+                data["reference_mirrored"] = True
+                path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+@contextlib.contextmanager
+def alignment_transform(sidecar: str | None, out_dir: str, canonical: bool = False):
+    """The rigid transform that put a sample's points in the canonical frame, as a file.
+
+    Read from the shape's sidecar (``alignment``: ``x_canonical = rotation @ x +
+    translation``) so user tracks/cells are registered like the points; the identity
+    for observations already in the canonical frame (``canonical``: the synthetic
+    ones); ``None`` (registration by shape alone) without a sidecar or when the shape
+    was not aligned.
+    """
+    alignment = None
+    if canonical:
+        alignment = {"rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "translation": [0, 0, 0]}
+    elif sidecar:
+        alignment = json.loads(Path(sidecar).read_text()).get("alignment")
+    if not alignment or "rotation" not in alignment:
+        yield None
+        return
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / ".transform.json"
+    keep = {k: alignment[k] for k in ("rotation", "translation") if k in alignment}
+    tmp.write_text(json.dumps(keep))
+    try:
+        yield str(tmp)
+    finally:
+        tmp.unlink(missing_ok=True)

@@ -1,0 +1,42 @@
+"""Synthetic tracks (plain + TrackMate CSV) and cells from a known deformed shape.
+
+The truth must be a different run from the one the observations are compared with;
+every output says source = synthetic.
+"""
+
+from pathlib import Path
+
+from _common import load_params, run_script, started_from
+
+KEYS = ("n_tracks", "n_cells", "noise", "cell_noise", "seed")
+
+
+def run(reference: str, truth: str, out_dir: str, params: dict, log=print) -> None:
+    from spharm_mech.stages.analysis import make_synthetic
+
+    kwargs = {k: params[k] for k in KEYS if k in params}
+    with started_from(reference, bool(params.get("mirror", False)), out_dir) as ref:
+        info = make_synthetic(ref, truth, out_dir, **kwargs)
+    log(f"synthetic observations from {truth}: {info}")
+
+
+def _args(p):
+    p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
+    p.add_argument("truth", help="the deformed shape the observations follow")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--params", help='JSON object or file, e.g. {"n_tracks": 300}')
+
+
+run_script(
+    __doc__,
+    _args,
+    lambda a, log: run(a.reference, a.truth, a.output, load_params(a.params), log),
+    lambda s, log: run(
+        s.input.reference,
+        s.input.truth,
+        str(Path(s.output.tracks).parent),
+        {**s.params.observations, "mirror": s.params.mirror},
+        log,
+    ),
+    globals(),
+)
