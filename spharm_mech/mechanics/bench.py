@@ -102,16 +102,21 @@ def bench_mechanics(
             algorithm="LN_SBPLX", progress_interval=0, max_time=budget / 2, max_evaluations=10**9
         )
         sb_reports, sb_wall, sb_status = run(settings)
-        sb_final = sb_reports[-1].energy["total"] if sb_reports else float("nan")
         out["sbplx_run"] = {
             "wall_s": sb_wall,
             "budget_s": budget,
             "status": sb_status,
             "steps": [r.summary() for r in sb_reports],
         }
-        print_line(
-            f"same problem with LN_SBPLX (SubPlex, the original's), budget {budget:.0f} s: "
-            f"{sb_wall:.0f} s, final energy {sb_final:.6e} ({sb_status}); gradient method "
-            f"{'lower' if final < sb_final else 'NOT lower'} by {sb_final - final:.3e}"
-        )
+        # compare step by step: SubPlex may stop (unconverged) before the last γ step
+        for grad_step, sb_step in zip(reports, sb_reports, strict=False):
+            g, sb = grad_step.energy["total"], sb_step.energy["total"]
+            print_line(
+                f"gamma={grad_step.gamma:g}: LN_SBPLX (SubPlex, the original's; {budget / 2:.0f} s "
+                f"per step) energy {sb:.6e} after {sb_step.evaluations} evaluations "
+                f"({sb_step.termination}) vs AUGLAG+LD_LBFGS {g:.6e} after "
+                f"{grad_step.evaluations} ({grad_step.termination}): gradient method "
+                f"{'lower' if g < sb else 'NOT lower'} by {sb - g:.4e}"
+            )
+        print_line(f"LN_SBPLX run: {sb_wall:.0f} s of a {budget:.0f} s budget, {sb_status}")
     return out
