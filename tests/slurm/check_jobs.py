@@ -16,8 +16,8 @@ from collections import defaultdict
 
 # rule -> (CPUs, memory, time limit) as declared in workflow/rules/*.smk + config/test.yaml
 EXPECTED = {
-    "simulate_vf": ("2", "4000M", "02:00:00"),
-    "simulate_meso": ("2", "4000M", "02:00:00"),
+    "simulate_vf": ("1", "4000M", "02:00:00"),  # config/test.yaml: threads.simulate = 1
+    "simulate_meso": ("1", "4000M", "02:00:00"),
     "reconstruct_shape": ("2", "3000M", "00:30:00"),
     "export_step": ("1", "1500M", "00:05:00"),
     "synthetic_embryo": ("1", "1000M", "00:10:00"),
