@@ -30,10 +30,6 @@ from spharm_mech.surface.geometry import surface_geometry
 DERIVS = ("value", "theta", "phi", "theta2", "thetaphi", "phi2")
 
 
-def _dot(a: NDArray, b: NDArray) -> NDArray:
-    return np.einsum("...k,...k->...", a, b)
-
-
 @dataclass(frozen=True)
 class EnergyTerms:
     """One evaluation: energies (Pa·µm³ = 1e-18 J) and the gradient (per µm of coefficient)."""
@@ -59,7 +55,8 @@ def neo_hookean_density(
     shear_modulus, bulk_modulus : float
         μ and K (Pa).
     """
-    i1 = jacobian ** (-2.0 / 3.0) * (stretch_sq_sum + 1.0)
+    cube_root = np.cbrt(jacobian)  # J^(-2/3) = 1/cbrt(J)²: ~2x cheaper than a general power
+    i1 = (stretch_sq_sum + 1.0) / (cube_root * cube_root)
     return 0.5 * shear_modulus * (i1 - 3.0) + 0.5 * bulk_modulus * (jacobian - 1.0) ** 2
 
 
@@ -147,10 +144,11 @@ class ShellEnergy:
         det0 = ref.E * ref.G - ref.F**2
         # ḡ⁻¹ entries (over det ḡ) for tr(ḡ⁻¹ g) = (Ḡ E − 2F̄ F + Ē G)/det ḡ
         self._inv0 = (ref.G / det0, -2.0 * ref.F / det0, ref.E / det0)
-        self._det0 = det0
+        self._inv_det0 = 1.0 / det0
         self._strain_weights = material.thickness * ref.area_weights * self.stretch_scale
         self._kb = material.bending_modulus * self.bending_scale
-        self._pw = self.grid.parameter_weights
+        self._pw = np.ascontiguousarray(self.grid.parameter_weights)
+        self._kw = self._kb * self._pw  # k_b times the dθ dφ weights
 
     # -- energy -------------------------------------------------------------------------------
     def __call__(self, coeffs: NDArray[np.float64], gradient: bool = True) -> EnergyTerms:
@@ -165,15 +163,12 @@ class ShellEnergy:
         -------
         EnergyTerms
         """
-        d = self.grid.synthesize_many(coeffs, DERIVS)
-        strain, bending, grads = self._grid_terms(d, gradient)
-        grad = pull_back(self.grid, grads) if gradient else None
+        d = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
+        cross = cross3(d[1], d[2])
+        strain, bending, grads = self._grid_terms(d, cross, gradient)
+        grad = self.grid.synthesize_adjoint_stack(grads, DERIVS[1:]) if gradient else None
         # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
-        enclosed = float(
-            np.sum(_dot(d["value"], np.cross(d["theta"], d["phi"])) * self._pw)
-            * self.orientation
-            / 3.0
-        )
+        enclosed = float(np.vdot(d[0], cross * self._pw)) * self.orientation / 3.0
         return EnergyTerms(strain + bending, strain, bending, grad, enclosed)
 
     def at_volume(
@@ -192,121 +187,141 @@ class ShellEnergy:
         lam : float
             The scale factor λ (the caller rebuilds ``y`` from ``z`` with it).
         """
-        dz = self.grid.synthesize_many(coeffs, DERIVS)
-        centre = np.asarray(coeffs[0], dtype=float)
-        offset = dz["value"] - centre  # the value grid of z − c₀₀ (y_00 = 1)
-        cross_z = np.cross(dz["theta"], dz["phi"])
-        vol_z = float(np.sum(_dot(offset, cross_z) * self._pw) * self.orientation / 3.0)
+        dz = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
+        centre = np.asarray(coeffs[0], dtype=float)[:, None, None]
+        offset = dz[0] - centre  # the value grid of z − c₀₀ (y_00 = 1)
+        cross_z = cross3(dz[1], dz[2])
+        third = self.orientation / 3.0
+        vol_z = float(np.vdot(offset, cross_z * self._pw)) * third
         if not vol_z > 0:
             nan = float("nan")
             return EnergyTerms(nan, nan, nan, None, nan), nan
         lam = float(np.cbrt(target_volume / vol_z))
-        dy = {k: lam * v for k, v in dz.items() if k != "value"}
-        dy["value"] = centre + lam * offset
-        strain, bending, grads = self._grid_terms(dy, gradient)
+        dy = dz * lam  # derivatives of y; the value slot is rebuilt below
+        dy[0] = centre + lam * offset
+        cross_y = cross_z * lam**2
+        strain, bending, grads = self._grid_terms(dy, cross_y, gradient)
         grad = None
         if gradient:
-            # ⟨∂E/∂y, z − c₀₀⟩ through the grid (the transpose of synthesis is pull_back)
-            inner = sum(
-                float(np.sum(g * (offset if k == "value" else dz[k]))) for k, g in grads.items()
-            )
+            # ⟨∂E/∂y, z − c₀₀⟩ through the grid: E does not depend on the value slot
+            inner = float(np.vdot(grads, dz[1:]))
             coef = -inner * lam**2 / (3.0 * target_volume)
-            pw = self._pw[..., None] * (self.orientation / 3.0)
-            cross_y = lam**2 * cross_z
-            vol_grads = {
-                "value": cross_y * pw,
-                "theta": np.cross(dy["phi"], dy["value"]) * pw,
-                "phi": np.cross(dy["value"], dy["theta"]) * pw,
-            }
-            combined = {k: lam * g for k, g in grads.items()}
-            for k, g in vol_grads.items():
-                combined[k] = combined.get(k, 0.0) + coef * g
-            grad = pull_back(self.grid, combined)
+            # the volume's grid gradients (value, θ, φ), scaled by coef, join λ·∂E/∂y
+            pw = self._pw * (coef * third)
+            combined = np.empty_like(dz)
+            combined[0] = cross_y * pw
+            combined[1:] = grads * lam
+            combined[1] += cross3(dy[2], dy[0]) * pw
+            combined[2] += cross3(dy[0], dy[1]) * pw
+            grad = self.grid.synthesize_adjoint_stack(combined, DERIVS)
         return EnergyTerms(strain + bending, strain, bending, grad, target_volume), lam
 
-    def _grid_terms(self, d: dict[str, NDArray], gradient: bool):
-        """Strain and bending energy from grid derivatives, and their grid gradients."""
-        st, sp = d["theta"], d["phi"]
-        E, F, G = _dot(st, st), _dot(st, sp), _dot(sp, sp)
-        grads: dict[str, NDArray] = {}
-        dE = np.zeros_like(E)
-        dF = np.zeros_like(E)
-        dG = np.zeros_like(E)
+    def _grid_terms(self, d: NDArray, cross: NDArray, gradient: bool):
+        """Strain and bending energy from the grid derivatives, and their grid gradients.
+
+        Parameters
+        ----------
+        d : (6, 3, nθ, nφ) float
+            Grid values of the :data:`DERIVS` of the deformed surface.
+        cross : (3, nθ, nφ) float
+            ``S_θ × S_φ``.
+
+        Returns
+        -------
+        strain, bending : float
+        grads : (5, 3, nθ, nφ) float or None
+            ``∂E/∂(D S)`` for ``D`` in ``DERIVS[1:]`` (E does not depend on S itself).
+        """
+        st, sp = d[1], d[2]
+        E, F, G = dot3(st, st), dot3(st, sp), dot3(sp, sp)
         strain = bending = 0.0
+        grads = np.zeros((5, *st.shape)) if gradient else None
+        dE = dF = dG = 0.0
         if self.include_strain:
-            strain, (e_, f_, g_) = self._strain(E, F, G, gradient)
+            strain, parts = self._strain(E, F, G, gradient)
             if gradient:
-                dE += e_
-                dF += f_
-                dG += g_
+                dE, dF, dG = parts
         if self.include_bending:
-            bending, parts = self._bending(d, E, F, G, gradient)
+            bending, parts = self._bending(d, cross, E, F, G, gradient)
             if gradient:
                 b_e, b_f, b_g, g_a, a, g_l, g_m, g_n = parts
-                dE += b_e
-                dF += b_f
-                dG += b_g
+                dE, dF, dG = dE + b_e, dF + b_f, dG + b_g
                 # a = s (S_θ × S_φ): ∂(g_a·a)/∂S_θ = s S_φ × g_a, ∂/∂S_φ = s g_a × S_θ
-                grads["theta"] = self.orientation * np.cross(sp, g_a)
-                grads["phi"] = self.orientation * np.cross(g_a, st)
-                grads["theta2"] = g_l[..., None] * a
-                grads["thetaphi"] = g_m[..., None] * a
-                grads["phi2"] = g_n[..., None] * a
+                cross3(sp, g_a, out=grads[0])
+                cross3(g_a, st, out=grads[1])
+                if self.orientation < 0:
+                    grads[:2] *= -1.0
+                np.multiply(g_l, a, out=grads[2])
+                np.multiply(g_m, a, out=grads[3])
+                np.multiply(g_n, a, out=grads[4])
         if gradient:
-            grads["theta"] = grads.get("theta", 0.0) + 2.0 * dE[..., None] * st + dF[..., None] * sp
-            grads["phi"] = grads.get("phi", 0.0) + dF[..., None] * st + 2.0 * dG[..., None] * sp
+            grads[0] += (2.0 * dE) * st + dF * sp
+            grads[1] += dF * st + (2.0 * dG) * sp
         return strain, bending, grads
 
     def _strain(self, E, F, G, gradient):
         mu = self.material.shear_modulus
         bulk = self.material.bulk_modulus
         a_e, a_f, a_g = self._inv0
-        ref = self.reference
-        trace, J = stretch_invariants(E, F, G, ref.E, ref.F, ref.G)
-        j23 = J ** (-2.0 / 3.0)
+        det = E * G - F * F
+        trace = a_e * E + a_f * F + a_g * G  # tr(ḡ⁻¹ g)
+        J = np.sqrt(det * self._inv_det0)
+        j23 = np.cbrt(J)
+        j23 = 1.0 / (j23 * j23)  # J^(-2/3)
         i1 = j23 * (trace + 1.0)  # Ī1 with λ3 = 1
-        density = neo_hookean_density(trace, J, mu, bulk)
         w = self._strain_weights
-        energy = float(np.sum(density * w))
+        energy = float(np.vdot(neo_hookean_density(trace, J, mu, bulk), w))
         if not gradient:
-            return energy, (None, None, None)
-        # ∂W/∂trace and ∂W/∂J, then chain through trace(E,F,G) and J(E,F,G)
-        dw_dtrace = 0.5 * mu * j23
-        dw_dj = 0.5 * mu * (-2.0 / 3.0) * i1 / J + bulk * (J - 1.0)
-        inv = 1.0 / (2.0 * J * self._det0)
-        dj_de, dj_df, dj_dg = G * inv, -2.0 * F * inv, E * inv
+            return energy, None
+        # ∂W/∂trace and ∂W/∂J, then chain through trace(E,F,G) and J = sqrt(det/det0):
+        # ∂J/∂(E, F, G) = (G, −2F, E) / (2 J det0) = (G, −2F, E) · J / (2 det)
+        w_trace = (0.5 * mu) * j23 * w
+        w_j = ((-mu / 3.0) * i1 / J + bulk * (J - 1.0)) * w * J / (2.0 * det)
         return energy, (
-            w * (dw_dtrace * a_e + dw_dj * dj_de),
-            w * (dw_dtrace * a_f + dw_dj * dj_df),
-            w * (dw_dtrace * a_g + dw_dj * dj_dg),
+            w_trace * a_e + w_j * G,
+            w_trace * a_f - 2.0 * w_j * F,
+            w_trace * a_g + w_j * E,
         )
 
-    def _bending(self, d, E, F, G, gradient):
-        st, sp = d["theta"], d["phi"]
-        a = self.orientation * np.cross(st, sp)  # outward, |a| = W
+    def _bending(self, d, cross, E, F, G, gradient):
+        a = cross if self.orientation > 0 else -cross  # outward, |a| = W
         W = np.sqrt(E * G - F * F)
-        lp, mp, np_ = _dot(d["theta2"], a), _dot(d["thetaphi"], a), _dot(d["phi2"], a)
+        lp, mp, np_ = dot3(d[3], a), dot3(d[4], a), dot3(d[5], a)
         num = E * np_ + G * lp - 2.0 * F * mp
-        H = -num / (2.0 * W**3)
+        inv_w = 1.0 / W
+        H = (-0.5 * num) * inv_w**3
         diff = H - self.preferred_curvature
-        k = self._kb * self._pw
-        energy = float(np.sum(0.25 * k * diff**2 * W))
+        k = self._kw
+        energy = 0.25 * float(np.vdot(k * diff, diff * W))
         if not gradient:
             return energy, None
         # e = k/4 (H − C0)² W with H = −num / (2 W³)
-        g_num = -k * diff / (4.0 * W**2)  # ∂e/∂H · ∂H/∂num
-        g_w = 0.25 * k * diff**2 - 1.5 * k * diff * H  # ∂e/∂W at fixed num
-        dw_de, dw_df, dw_dg = G / (2.0 * W), -F / W, E / (2.0 * W)
-        b_e = g_num * np_ + g_w * dw_de
-        b_f = -2.0 * g_num * mp + g_w * dw_df
-        b_g = g_num * lp + g_w * dw_dg
+        g_num = (-0.25 * k) * diff * inv_w**2  # ∂e/∂H · ∂H/∂num
+        g_w = k * diff * (0.25 * diff - 1.5 * H)  # ∂e/∂W at fixed num
+        half_gw = 0.5 * g_w * inv_w  # ∂W/∂(E, F, G) = (G, −2F, E) / (2W)
+        b_e = g_num * np_ + half_gw * G
+        b_f = -2.0 * (g_num * mp + half_gw * F)
+        b_g = g_num * lp + half_gw * E
         g_l, g_m, g_n = g_num * G, -2.0 * g_num * F, g_num * E
-        g_a = (
-            g_l[..., None] * d["theta2"]
-            + g_m[..., None] * d["thetaphi"]
-            + g_n[..., None] * d["phi2"]
-        )
+        g_a = g_l * d[3] + g_m * d[4] + g_n * d[5]
         return energy, (b_e, b_f, b_g, g_a, a, g_l, g_m, g_n)
+
+
+def dot3(a: NDArray, b: NDArray) -> NDArray:
+    """Pointwise dot product of component-major vector fields ``(3, ...)``."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross3(a: NDArray, b: NDArray, out: NDArray | None = None) -> NDArray:
+    """Pointwise cross product of component-major vector fields ``(3, ...)``.
+
+    ``np.cross`` on ``(..., 3)`` arrays was 1.3–1.8x slower here (strided components).
+    """
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape)) if out is None else out
+    np.subtract(a[1] * b[2], a[2] * b[1], out=out[0])
+    np.subtract(a[2] * b[0], a[0] * b[2], out=out[1])
+    np.subtract(a[0] * b[1], a[1] * b[0], out=out[2])
+    return out
 
 
 def volume(coeffs: NDArray[np.float64], grid: SHGrid, orientation: int, gradient: bool = True):
@@ -316,29 +331,25 @@ def volume(coeffs: NDArray[np.float64], grid: SHGrid, orientation: int, gradient
     sphere, which the default grid (≥ 3(Lmax+1)/2 Gauss nodes) integrates exactly,
     so the constraint does not drift through quadrature error.
     """
-    d = grid.synthesize_many(coeffs, ("value", "theta", "phi"))
-    s, st, sp = d["value"], d["theta"], d["phi"]
-    pw = grid.parameter_weights[..., None] * (orientation / 3.0)
-    value = float(np.sum(_dot(s, np.cross(st, sp)) * pw[..., 0]))
+    s, st, sp = grid.synthesize_stack(coeffs, ("value", "theta", "phi"))
+    pw = grid.parameter_weights * (orientation / 3.0)
+    cross = cross3(st, sp)
+    value = float(np.vdot(s, cross * pw))
     if not gradient:
         return value, None
-    grads = {
-        "value": np.cross(st, sp) * pw,
-        "theta": np.cross(sp, s) * pw,
-        "phi": np.cross(s, st) * pw,
-    }
-    return value, pull_back(grid, grads)
+    grads = np.stack([cross * pw, cross3(sp, s) * pw, cross3(s, st) * pw])
+    return value, grid.synthesize_adjoint_stack(grads, ("value", "theta", "phi"))
 
 
 def area(coeffs: NDArray[np.float64], grid: SHGrid, gradient: bool = True):
     """Surface area ``∮ dA`` (µm²) and its coefficient gradient."""
-    d = grid.synthesize_many(coeffs, ("theta", "phi"))
-    st, sp = d["theta"], d["phi"]
-    cross = np.cross(st, sp)
-    W = np.linalg.norm(cross, axis=-1)
+    st, sp = grid.synthesize_stack(coeffs, ("theta", "phi"))
+    cross = cross3(st, sp)
+    W = np.sqrt(dot3(cross, cross))
     pw = grid.parameter_weights
-    value = float(np.sum(W * pw))
+    value = float(np.vdot(W, pw))
     if not gradient:
         return value, None
-    unit = cross / W[..., None] * pw[..., None]
-    return value, pull_back(grid, {"theta": np.cross(sp, unit), "phi": np.cross(unit, st)})
+    unit = cross * (pw / W)
+    grads = np.stack([cross3(sp, unit), cross3(unit, st)])
+    return value, grid.synthesize_adjoint_stack(grads, ("theta", "phi"))

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.mechanics.constraints import VitellineMembrane
-from spharm_mech.mechanics.energy import ShellEnergy, area, pull_back, volume
+from spharm_mech.mechanics.energy import ShellEnergy, area, dot3, volume
 from spharm_mech.sh.basis import degree_order
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import mirror_mask
@@ -179,21 +179,35 @@ def _membrane_penalty(
     A point closer than ``gap − margin`` to its own undeformed position lies within the
     offset shell, hence inside the membrane (the offset of the outline is regular for gaps
     below its smallest concave radius), so only the others are queried.
+
+    Parameters
+    ----------
+    reference_positions : (3, nθ, nφ) float
+        Undeformed positions on ``grid`` (component-major, as :meth:`SHGrid.synthesize_stack`).
+
+    Returns
+    -------
+    value : float
+    gradient : (ncoef, 3) float or None
+        None when nothing is within ``margin`` of the membrane (the gradient is zero).
+    max_distance : float
+        Largest signed distance of a queried point (−inf if none was queried).
     """
-    pos = grid.synthesize(coeffs)
-    moved = np.linalg.norm(pos - reference_positions, axis=-1) > membrane.gap - 2.0 * margin
-    excess = np.zeros(pos.shape[:2])
-    normal = np.zeros(pos.shape)
-    max_distance = -np.inf
-    if moved.any():
-        dist, n = membrane.signed_distance(pos[moved])
-        excess[moved] = np.maximum(dist + margin, 0.0)
-        normal[moved] = n
-        max_distance = float(dist.max())
-    w = grid.solid_angle_weights  # parameter-area weights: smooth, shape independent
+    pos = grid.synthesize_stack(coeffs, ("value",))[0]  # (3, nθ, nφ)
+    step = pos - reference_positions
+    moved = dot3(step, step) > (membrane.gap - 2.0 * margin) ** 2
+    if not moved.any():
+        return 0.0, None, -np.inf
+    dist, n = membrane.signed_distance(pos[:, moved].T)
+    excess = np.maximum(dist + margin, 0.0)
+    max_distance = float(dist.max())
+    if not excess.any():
+        return 0.0, None, max_distance
+    w = grid.solid_angle_weights[moved]  # parameter-area weights: smooth, shape independent
     value = float(np.sum(w * excess**2) / ref_area)
-    grad_grid = (2.0 * w * excess / ref_area)[..., None] * normal
-    return value, pull_back(grid, {"value": grad_grid}), max_distance
+    grad_grid = np.zeros((1, *pos.shape))
+    grad_grid[0][:, moved] = (2.0 * w * excess / ref_area) * n.T
+    return value, grid.synthesize_adjoint_stack(grad_grid, ("value",)), max_distance
 
 
 def minimise(
@@ -241,7 +255,7 @@ def minimise(
     # the membrane is checked on a grid twice as fine as the energy's, so the surface between
     # its points cannot bulge past the 0.01 µm tolerance of the final triangulated check
     membrane_grid = SHGrid(grid.lmax, oversampling=2.0 * grid.oversampling)
-    reference_positions = membrane_grid.synthesize(energy.reference_coeffs)
+    reference_positions = membrane_grid.synthesize_stack(energy.reference_coeffs, ("value",))[0]
     derivative_free = settings.algorithm.startswith("LN_")
     # exact volume by construction (scaling about c₀₀) unless another equality is present
     by_scaling = settings.volume_by_scaling and target_area is None
@@ -259,8 +273,12 @@ def minimise(
     def scaled_to_volume(x):
         """Coefficients about c₀₀ scaled by λ so the enclosed volume is exactly the target."""
         z = free.full(x)
-        vol_z = volume(z, grid, orientation, gradient=False)[0]
-        lam = np.cbrt(target_volume / vol_z) if vol_z > 0 else np.nan
+        seen = state.get("scaled")
+        if seen is not None and np.array_equal(seen[0], x):
+            lam = seen[1]  # NLopt asks for the constraints at the objective's last point
+        else:
+            vol_z = volume(z, grid, orientation, gradient=False)[0]
+            lam = np.cbrt(target_volume / vol_z) if vol_z > 0 else np.nan
         coeffs = z.copy()
         coeffs[1:] *= lam
         return coeffs, z, lam
@@ -268,7 +286,8 @@ def minimise(
     def objective(y, grad):
         x = y * scale
         if by_scaling:
-            terms, _ = energy.at_volume(free.full(x), target_volume, gradient=grad.size > 0)
+            terms, lam = energy.at_volume(free.full(x), target_volume, gradient=grad.size > 0)
+            state["scaled"] = (x.copy(), lam)
         else:
             terms = energy(free.full(x), gradient=grad.size > 0)
         if not np.isfinite(terms.total):
@@ -325,7 +344,7 @@ def minimise(
         value, g, _ = _membrane_penalty(
             membrane, membrane_grid, coeffs, reference_positions, ref_area, margin=MEMBRANE_MARGIN
         )
-        if grad.size > 0 and value == 0.0:
+        if grad.size > 0 and g is None:
             grad[:] = 0.0  # nothing outside the membrane: no need for the chain rule
         elif grad.size > 0:
             g_vol = volume(coeffs, grid, orientation)[1]
@@ -358,7 +377,7 @@ def minimise(
             margin=MEMBRANE_MARGIN,
         )
         if grad.size > 0:
-            grad[:] = free.restrict(g) * membrane_scale * scale
+            grad[:] = 0.0 if g is None else free.restrict(g) * membrane_scale * scale
         return value * membrane_scale
 
     if settings.algorithm == "LD_SLSQP":

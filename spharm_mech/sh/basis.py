@@ -64,32 +64,42 @@ def legendre(
     else:
         u = np.abs(np.atleast_1d(np.asarray(sin_theta, dtype=float)))
     n_l = lmax + 1
-    p = np.zeros((x.size, n_l, n_l))
-    p[:, 0, 0] = 1.0
+    a, b = _recursion_weights(lmax)
+    # built as [L, K, n] (contiguous rows per (L, K)), vectorised over K per degree
+    q = np.zeros((n_l, n_l, x.size))
     sectoral = np.ones_like(x)
     for m in range(n_l):
         if m == 1:
             sectoral = np.sqrt(3.0) * u
         elif m >= 2:
             sectoral = np.sqrt((2.0 * m + 1.0) / (2.0 * m)) * u * sectoral
-        p[:, m, m] = sectoral
-        if m + 1 <= lmax:
-            p[:, m + 1, m] = np.sqrt(2.0 * m + 3.0) * x * sectoral
-        for L in range(m + 2, n_l):
-            a = np.sqrt((2.0 * L - 1.0) * (2.0 * L + 1.0) / ((L - m) * (L + m)))
-            b = np.sqrt(
-                (2.0 * L + 1.0)
-                * (L + m - 1.0)
-                * (L - m - 1.0)
-                / ((L - m) * (L + m) * (2.0 * L - 3.0))
-            )
-            p[:, L, m] = a * x * p[:, L - 1, m] - b * p[:, L - 2, m]
+        q[m, m] = sectoral
+    orders = np.arange(lmax)
+    q[orders + 1, orders] = np.sqrt(2.0 * orders + 3.0)[:, None] * x * q[orders, orders]
+    for L in range(2, n_l):
+        q[L, : L - 1] = (
+            a[L, : L - 1, None] * x * q[L - 1, : L - 1] - b[L, : L - 1, None] * q[L - 2, : L - 1]
+        )
+    p = q.transpose(2, 0, 1)  # [n, L, K] view
     if derivatives == 0:
         return (p,)
     dp = theta_derivative(p)
     if derivatives == 1:
         return p, dp
     return p, dp, theta_derivative(dp)
+
+
+def _recursion_weights(lmax: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Weights ``a_LK, b_LK`` of ``P̄_LK = a x P̄_L−1,K − b P̄_L−2,K`` (zero where undefined)."""
+    L, K = np.meshgrid(np.arange(lmax + 1.0), np.arange(lmax + 1.0), indexing="ij")
+    valid = K <= L - 2
+    denom = np.where(valid, (L - K) * (L + K), 1.0)
+    a = np.sqrt(np.where(valid, (2.0 * L - 1.0) * (2.0 * L + 1.0), 0.0) / denom)
+    b = np.sqrt(
+        np.where(valid, (2.0 * L + 1.0) * (L + K - 1.0) * (L - K - 1.0), 0.0)
+        / (denom * np.where(valid, 2.0 * L - 3.0, 1.0))
+    )
+    return a, b
 
 
 def _derivative_weights(lmax: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -120,10 +130,11 @@ def theta_derivative(p: NDArray[np.float64]) -> NDArray[np.float64]:
     """
     lmax = p.shape[1] - 1
     lower, upper = _derivative_weights(lmax)
-    out = np.zeros_like(p)
-    out[:, :, 1:] += lower[:, 1:] * p[:, :, :-1]
-    out[:, :, :-1] += upper[:, :-1] * p[:, :, 1:]
-    return out
+    q = np.moveaxis(p, 0, -1)  # [L, K, n]: contiguous rows when p came from legendre()
+    out = np.zeros(q.shape)
+    out[:, 1:] = lower[:, 1:, None] * q[:, :-1]
+    out[:, :-1] += upper[:, :-1, None] * q[:, 1:]
+    return np.moveaxis(out, -1, 0)
 
 
 def real_sh(

@@ -160,6 +160,14 @@ class SHGrid:
                 self._cache[("legendre", d)] = np.ascontiguousarray(table.transpose(2, 0, 1))
         return self._cache[key]
 
+    def _legendre_table_t(self, derivative: int) -> NDArray[np.float64]:
+        """(K, L, nθ) contiguous transpose of :meth:`_legendre_table` (for analysis/adjoint)."""
+        key = ("legendre_t", derivative)
+        if key not in self._cache:
+            table = self._legendre_table(derivative)
+            self._cache[key] = np.ascontiguousarray(table.transpose(0, 2, 1))
+        return self._cache[key]
+
     @cached_property
     def _index(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
         degree, order = degree_order(self.lmax)
@@ -206,59 +214,68 @@ class SHGrid:
         -------
         (nθ, nφ, ...) float
         """
-        flat, trailing = self._as_2d(coeffs)
-        out = self._synthesize_flat(flat, derivative)
-        return out.reshape(self.n_theta, self.n_phi, *trailing)
+        return self.synthesize_many(coeffs, (derivative,))[derivative]
 
     def synthesize_many(
         self, coeffs: NDArray[np.float64], derivatives: tuple[str, ...]
     ) -> dict[str, NDArray[np.float64]]:
-        """Several derivatives of the same series: one Legendre product per θ-derivative
-        order and one stacked FFT for all of them."""
-        flat, trailing = self._as_2d(coeffs)
+        """Several derivatives of the same series, each ``(nθ, nφ, ...)``.
+
+        Views into one :meth:`synthesize_stack` result (one Legendre product per
+        θ-derivative order and one stacked FFT for all of them).
+        """
+        trailing = np.shape(coeffs)[1:]
+        stack = self.synthesize_stack(coeffs, derivatives)  # (D, F, nθ, nφ)
+        return {
+            d: np.moveaxis(stack[i], 0, -1).reshape(self.n_theta, self.n_phi, *trailing)
+            for i, d in enumerate(derivatives)
+        }
+
+    def synthesize_stack(
+        self, coeffs: NDArray[np.float64], derivatives: tuple[str, ...]
+    ) -> NDArray[np.float64]:
+        """Several derivatives of a series as one component-major array.
+
+        Parameters
+        ----------
+        coeffs : (ncoef, F) or (ncoef,) float
+        derivatives : tuple of str
+            Names from :data:`DERIVATIVES`.
+
+        Returns
+        -------
+        (D, F, nθ, nφ) float
+            C-contiguous, so each field ``[d, f]`` is a contiguous grid (fast pointwise
+            arithmetic, FFTs along the last axis).
+        """
+        flat, _ = self._as_2d(coeffs)
         cos_part, sin_part = self._split(flat)
         n_f = flat.shape[1]
         stacked = np.concatenate([cos_part, sin_part], axis=2)  # (K, L, 2F)
-        legendre_sums = {}
-        spectra = []
-        for d in derivatives:
+        legendre_sums: dict[int, NDArray] = {}
+        n = self.n_phi
+        spectrum = np.zeros((len(derivatives), n_f, self.n_theta, n // 2 + 1), dtype=complex)
+        for i, d in enumerate(derivatives):
             t_order, p_order = DERIVATIVES[d]
             if t_order not in legendre_sums:
                 legendre_sums[t_order] = self._legendre_table(t_order) @ stacked  # (K, j, 2F)
             ab = legendre_sums[t_order]
             a, b = _phi_derivative(ab[:, :, :n_f], ab[:, :, n_f:], p_order)
-            spectra.append(self._half_spectrum(a, b))
-        values = self._irfft(np.concatenate(spectra, axis=2))  # (nθ, nφ, D·F)
-        return {
-            d: values[:, :, i * n_f : (i + 1) * n_f].reshape(self.n_theta, self.n_phi, *trailing)
-            for i, d in enumerate(derivatives)
-        }
+            # f(θ_j, φ) = Σ_K a_K cos Kφ + b_K sin Kφ  =  irfft of X_K = n/2 (a_K − i b_K)
+            # (X_0 = n a_0: the factor 2 is folded into the scaled table below)
+            target = spectrum[i, :, :, : self.lmax + 1]
+            target.real = a.transpose(2, 1, 0)
+            target.imag = b.transpose(2, 1, 0)
+        spectrum.real[..., : self.lmax + 1] *= self._spectrum_scale
+        spectrum.imag[..., : self.lmax + 1] *= -self._spectrum_scale
+        return scipy.fft.irfft(spectrum, n=n, axis=-1)
 
-    def _synthesize_flat(self, flat: NDArray, derivative: str) -> NDArray:
-        cos_part, sin_part = self._split(flat)
-        return self._synthesize_split(cos_part, sin_part, derivative)
-
-    def _synthesize_split(self, cos_part: NDArray, sin_part: NDArray, derivative: str) -> NDArray:
-        return self._irfft(self._spectrum(cos_part, sin_part, derivative))
-
-    def _spectrum(self, cos_part: NDArray, sin_part: NDArray, derivative: str) -> NDArray:
-        """Half-spectrum ``(nφ//2+1, nθ, F)`` over φ of one derivative of the series."""
-        n_theta_d, n_phi_d = DERIVATIVES[derivative]
-        table = self._legendre_table(n_theta_d)  # (K, j, L)
-        a, b = _phi_derivative(table @ cos_part, table @ sin_part, n_phi_d)
-        return self._half_spectrum(a, b)
-
-    def _half_spectrum(self, a: NDArray, b: NDArray) -> NDArray:
-        # f(θ_j, φ) = Σ_K a_K cos Kφ + b_K sin Kφ  =  irfft of X_K = n/2 (a_K − i b_K)
-        n = self.n_phi
-        spectrum = np.zeros((n // 2 + 1, self.n_theta, a.shape[2]), dtype=complex)
-        spectrum[: self.lmax + 1] = (0.5 * n) * (a - 1j * b)
-        spectrum[0] = n * a[0]
-        return spectrum
-
-    def _irfft(self, spectrum: NDArray) -> NDArray:
-        values = scipy.fft.irfft(spectrum, n=self.n_phi, axis=0)  # (nφ, nθ, F)
-        return values.transpose(1, 0, 2)
+    @cached_property
+    def _spectrum_scale(self) -> NDArray[np.float64]:
+        """(Lmax+1,) factors turning cos/sin amplitudes into irfft half-spectrum entries."""
+        scale = np.full(self.lmax + 1, 0.5 * self.n_phi)
+        scale[0] = self.n_phi
+        return scale
 
     def analyze(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
         """Quadrature projection of grid values onto the basis.
@@ -282,7 +299,7 @@ class SHGrid:
         spectrum = scipy.fft.rfft(flat, axis=1)[:, : self.lmax + 1]  # (j, K, F)
         weighted = spectrum * (self.weights * self.dphi / (4.0 * np.pi))[:, None, None]
         weighted = weighted.transpose(1, 0, 2)  # (K, j, F)
-        table = self._legendre_table(0).transpose(0, 2, 1)  # (K, L, j)
+        table = self._legendre_table_t(0)  # (K, L, j)
         cos_part = table @ weighted.real
         sin_part = -(table @ weighted.imag)
         return self._merge(cos_part, sin_part).reshape(-1, *trailing)
@@ -313,19 +330,40 @@ class SHGrid:
         grid_values : dict of str to (nθ, nφ, ...) float
             All with the same trailing shape.
         """
-        names = list(grid_values)
-        first = np.asarray(grid_values[names[0]])
-        trailing = first.shape[2:]
-        flats = [
-            np.asarray(grid_values[d], dtype=float).reshape(self.n_theta, self.n_phi, -1)
-            for d in names
-        ]
-        n_f = flats[0].shape[2]
-        spectrum = scipy.fft.rfft(np.concatenate(flats, axis=2), axis=1)[:, : self.lmax + 1]
-        spectrum = spectrum.transpose(1, 0, 2)  # (K, j, D·F)
+        names = tuple(grid_values)
+        trailing = np.shape(grid_values[names[0]])[2:]
+        stack = np.stack(
+            [
+                np.moveaxis(
+                    np.asarray(grid_values[d], dtype=float).reshape(self.n_theta, self.n_phi, -1),
+                    -1,
+                    0,
+                )
+                for d in names
+            ]
+        )
+        return self.synthesize_adjoint_stack(stack, names).reshape(-1, *trailing)
+
+    def synthesize_adjoint_stack(
+        self, grid_values: NDArray[np.float64], derivatives: tuple[str, ...]
+    ) -> NDArray[np.float64]:
+        """Transpose of :meth:`synthesize_stack`.
+
+        Parameters
+        ----------
+        grid_values : (D, F, nθ, nφ) float
+            ``∂E/∂(D_d S_f)`` on the grid for each name of ``derivatives``.
+        derivatives : tuple of str
+
+        Returns
+        -------
+        (ncoef, F) float
+        """
+        n_f = grid_values.shape[1]
+        spectrum = scipy.fft.rfft(grid_values, axis=-1)[..., : self.lmax + 1]  # (D, F, j, K)
         by_order: dict[int, NDArray] = {}
-        for i, d in enumerate(names):
-            part = spectrum[:, :, i * n_f : (i + 1) * n_f]
+        for i, d in enumerate(derivatives):
+            part = spectrum[i].transpose(2, 1, 0)  # (K, j, F)
             # Σ_k g_k cos Kφ_k = Re X_K, Σ_k g_k sin Kφ_k = −Im X_K
             ga, gb = _phi_derivative_adjoint(part.real, -part.imag, DERIVATIVES[d][1])
             t_order = DERIVATIVES[d][0]
@@ -333,8 +371,8 @@ class SHGrid:
             by_order[t_order] = by_order[t_order] + ab if t_order in by_order else ab
         total = 0.0
         for t_order, ab in by_order.items():  # one Legendre product per θ-derivative order
-            total = total + self._legendre_table(t_order).transpose(0, 2, 1) @ ab
-        return self._merge(total[:, :, :n_f], total[:, :, n_f:]).reshape(-1, *trailing)
+            total = total + self._legendre_table_t(t_order) @ ab
+        return self._merge(total[:, :, :n_f], total[:, :, n_f:])
 
 
 def _orders(n_orders: int) -> NDArray[np.float64]:
@@ -374,7 +412,7 @@ def evaluate_many(
     phi: NDArray[np.float64],
     derivatives: tuple[str, ...] = ("value",),
     *,
-    chunk: int = 2048,
+    chunk: int = 1024,
 ) -> dict[str, NDArray[np.float64]]:
     """Values (and partial derivatives) of an SH series at arbitrary (θ, φ).
 
@@ -430,7 +468,7 @@ def evaluate(
     theta: NDArray[np.float64],
     phi: NDArray[np.float64],
     *,
-    chunk: int = 2048,
+    chunk: int = 1024,
 ) -> NDArray[np.float64]:
     """Values ``(N, ...)`` of an SH series at arbitrary (θ, φ); see :func:`evaluate_many`."""
     return evaluate_many(coeffs, theta, phi, ("value",), chunk=chunk)["value"]
