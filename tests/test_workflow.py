@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import report_browser
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -344,10 +345,15 @@ def test_symmetry_study_has_the_replicates_per_outline(run):
     assert symmetric["sphere"] and symmetric["posterior-mirrored"] and not symmetric["full"]
 
 
-def test_report_has_the_figures(run):
+@pytest.fixture(scope="module")
+def report(run):
     res = snakemake(run, "--report", "results/report.html")
     assert res.returncode == 0, res.stderr[-3000:]
-    html = (run / "results" / "report.html").read_text(errors="replace")
+    return run / "results" / "report.html"
+
+
+def test_report_has_the_figures(report):
+    html = report.read_text(errors="replace")
     assert len(html) > 100_000
     for name in (
         "displacement.png",
@@ -361,6 +367,61 @@ def test_report_has_the_figures(run):
         "metrics.csv",
     ):
         assert name in html, name
+
+
+def _rgb(png: Path) -> np.ndarray:
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)
+    if img.shape[-1] == 4:  # over white, as the page shows it
+        img = img[..., :3] * img[..., 3:] + (1.0 - img[..., 3:])
+    return img[..., :3]
+
+
+def _resampled(img: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Nearest-neighbour resampling to the size the page displays the figure at."""
+    rows = ((np.arange(shape[0]) + 0.5) * img.shape[0] / shape[0]).astype(int)
+    cols = ((np.arange(shape[1]) + 0.5) * img.shape[1] / shape[1]).astype(int)
+    return img[rows][:, cols]
+
+
+@pytest.mark.skipif(
+    report_browser.CHROMIUM is None,
+    reason="headless Chromium absent (Debian: apt-get install chromium); "
+    "the report's rendering in a browser is not checked",
+)
+def test_report_renders_the_figures_in_chromium(run, report, tmp_path):
+    """The report in real headless Chromium: Mechanics > vf > displacement clicked, the
+    embedded PNG decoded and painted (screenshot compared with the file), every embedded
+    PNG decodable at its real size, no JavaScript error."""
+    shot = tmp_path / "report.png"
+    figure = report_browser.screenshot_report(
+        report, shot, "Mechanics", "vf", "displacement", profile=tmp_path / "profile"
+    )
+    assert figure["page_errors"] == []
+    fig = run / "results" / "synthetic" / "vf" / "figures" / "displacement.png"
+    expected = _rgb(fig)
+    assert figure["filename"] == fig.name
+    assert tuple(figure["natural"]) == (expected.shape[1], expected.shape[0])
+    # every PNG result was embedded and the browser decodes it at the file's size
+    decoded = {path: (w, h) for path, w, h in figure["decoded"]}
+    pngs = sorted(p.relative_to(run).as_posix() for p in (run / "results").rglob("*.png"))
+    assert set(decoded) <= set(pngs) and len(decoded) >= 15
+    for path, (w, h) in decoded.items():
+        assert _rgb(run / path).shape[:2] == (h, w), path
+    # the screenshot: the page, not blank, and the figure painted where the <img> is
+    page = _rgb(shot)
+    assert page.shape == (900, 1600, 3)
+    x, y, w, h = (int(round(v)) for v in figure["rect"])
+    assert w > 0.5 * min(expected.shape[1], 1600 - x) and x + w <= 1600 and y + h <= 900
+    shown = page[y : y + h, x : x + w]
+    assert shown.std() > 0.1 and 0.05 < (shown.min(axis=-1) < 0.9).mean() < 0.9
+    diff = np.abs(shown - _resampled(expected, shown.shape[:2])).mean()
+    other = _rgb(run / "results" / "synthetic" / "meso" / "figures" / "displacement.png")
+    assert diff < 0.015 and diff < 0.5 * np.abs(shown - _resampled(other, shown.shape[:2])).mean()
+    # the rest of the page: the dark navigation bar with the results table beside it
+    navbar = page[:, : max(x - 40, 100)]
+    assert navbar.mean() < 0.6 and navbar.std() > 0.05
 
 
 # ------------------------------------------------------------------------------ reruns
