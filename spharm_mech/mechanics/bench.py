@@ -60,16 +60,20 @@ def bench_mechanics(
     rng = np.random.default_rng(0)
     perturbed = shape.coeffs + rng.normal(scale=0.05, size=shape.coeffs.shape)
     per_eval = median_time(lambda: energy(perturbed), repeats=21)
+    target = energy(shape.coeffs, gradient=False).volume
+    per_eval_volume = median_time(lambda: energy.at_volume(perturbed, target), repeats=21)
     out = {
         "lmax": lmax,
         "grid": [energy.grid.n_theta, energy.grid.n_phi],
         "energy_gradient_s": per_eval,
+        "energy_gradient_at_volume_s": per_eval_volume,
         "speedup_vs_original_eval": ORIGINAL_SECONDS_PER_EVALUATION / per_eval,
     }
     print_line(
         f"mechanics L={lmax} grid {energy.grid.n_theta}x{energy.grid.n_phi}: energy+gradient "
         f"{per_eval * 1e3:.2f} ms (median of 21) vs original ~150 ms per gradient-free "
-        f"evaluation -> {out['speedup_vs_original_eval']:.0f}x"
+        f"evaluation -> {out['speedup_vs_original_eval']:.0f}x; at exact volume (what the "
+        f"solver calls) {per_eval_volume * 1e3:.2f} ms"
     )
     if not full_run:
         return out
@@ -92,7 +96,7 @@ def bench_mechanics(
     }
     final = reports[-1].energy["total"] if reports else float("nan")
     print_line(
-        f"VFI two-step run (AUGLAG+LD_LBFGS, gamma 2 -> 20): {wall:.1f} s, {status}, final energy "
+        f"VFI two-step run (LD_LBFGS, gamma 2 -> 20): {wall:.1f} s, {status}, final energy "
         f"{final:.6e}, evaluations {[r.evaluations for r in reports]}, "
         f"terminations {[r.termination for r in reports]}"
     )
@@ -114,7 +118,7 @@ def bench_mechanics(
             print_line(
                 f"gamma={grad_step.gamma:g}: LN_SBPLX (SubPlex, the original's; {budget / 2:.0f} s "
                 f"per step) energy {sb:.6e} after {sb_step.evaluations} evaluations "
-                f"({sb_step.termination}) vs AUGLAG+LD_LBFGS {g:.6e} after "
+                f"({sb_step.termination}) vs LD_LBFGS {g:.6e} after "
                 f"{grad_step.evaluations} ({grad_step.termination}): gradient method "
                 f"{'lower' if g < sb else 'NOT lower'} by {sb - g:.4e}"
             )

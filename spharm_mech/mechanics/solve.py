@@ -1,13 +1,18 @@
 """Constrained energy minimisation with NLopt.
 
-Default: ``LD_AUGLAG`` (augmented Lagrangian) around ``LD_LBFGS`` with the
-analytic gradient. With ~2,000–4,000 free coefficients a dense-QP method
-(LD_SLSQP) does not scale (DESIGN §8); a limited-memory quasi-Newton inside an
-augmented Lagrangian does, and takes the constraints as two functions only:
-the enclosed volume (equality) and an aggregated membrane penetration
-(inequality, ``∮ relu(d)² dA / A`` ≤ 0 with d the signed distance outside the
-vitelline membrane). ``LN_SBPLX`` (SubPlex, the original's choice, no
-gradient) is available inside ``LN_AUGLAG`` for comparison.
+Default: ``LD_LBFGS`` with the analytic gradient and per-degree preconditioning. With
+~2,000–4,000 free coefficients a dense-QP method (LD_SLSQP) does not scale (DESIGN §8);
+limited-memory quasi-Newton does. The constraints:
+
+* enclosed volume: exact by construction, every iterate is scaled about c₀₀ to the target
+  volume (:meth:`ShellEnergy.at_volume`); with a second equality (the vesicle's area) both
+  go to an augmented Lagrangian (``LD_AUGLAG``) instead;
+* vitelline membrane: a quadratic penalty on the penetration ``∮ relu(d + margin)² dA / A``
+  (d the signed distance outside the membrane on a grid twice as fine as the energy's),
+  stiffened by continuation until every grid point lies at least half the margin inside.
+
+``LN_SBPLX`` (SubPlex, the original's choice, no gradient) is selectable on the same
+objective for comparison.
 
 At the end of a solve the volume is polished by Newton steps along its
 gradient (|ΔV|/V ≤ 1e-9), then every constraint is checked on its own terms:
@@ -24,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from spharm_mech.mechanics.constraints import VitellineMembrane
+from spharm_mech.mechanics.constraints import MembraneTracker, VitellineMembrane
 from spharm_mech.mechanics.energy import ShellEnergy, area, dot3, volume
 from spharm_mech.sh.basis import degree_order
 from spharm_mech.sh.transform import SHGrid
@@ -43,6 +48,12 @@ COEFFICIENT_BOUND = 25.0
 #: Grid points are kept this far (µm) inside the membrane so the surface between them,
 #: checked on a finer triangulation, stays within the 0.01 µm tolerance.
 MEMBRANE_MARGIN = 0.05
+#: Membrane penalty continuation: with the first weight a penetration of the full margin over
+#: 1 % of the area costs about the starting energy (PENALTY_START / 100 of it per 1 %); each
+#: level multiplies the weight by PENALTY_GROWTH, up to PENALTY_LEVELS levels.
+PENALTY_START = 100.0
+PENALTY_GROWTH = 10.0
+PENALTY_LEVELS = 6
 
 _RESULT_NAMES = {
     1: "success",
@@ -172,7 +183,7 @@ class StepResult:
 
 
 def _membrane_penalty(
-    membrane: VitellineMembrane, grid, coeffs, reference_positions, ref_area: float, margin: float
+    membrane: MembraneTracker, grid, coeffs, reference_positions, ref_area: float, margin: float
 ):
     """Aggregated penetration ``Σ w relu(d + margin)² / A`` (µm²) and its gradient.
 
@@ -195,10 +206,10 @@ def _membrane_penalty(
     """
     pos = grid.synthesize_stack(coeffs, ("value",))[0]  # (3, nθ, nφ)
     step = pos - reference_positions
-    moved = dot3(step, step) > (membrane.gap - 2.0 * margin) ** 2
+    moved = dot3(step, step) > (membrane.membrane.gap - 2.0 * margin) ** 2
     if not moved.any():
         return 0.0, None, -np.inf
-    dist, n = membrane.signed_distance(pos[:, moved].T)
+    dist, n = membrane.signed_distance(pos[:, moved].T, np.flatnonzero(moved))
     excess = np.maximum(dist + margin, 0.0)
     max_distance = float(dist.max())
     if not excess.any():
@@ -256,6 +267,7 @@ def minimise(
     # its points cannot bulge past the 0.01 µm tolerance of the final triangulated check
     membrane_grid = SHGrid(grid.lmax, oversampling=2.0 * grid.oversampling)
     reference_positions = membrane_grid.synthesize_stack(energy.reference_coeffs, ("value",))[0]
+    tracker = membrane.tracker(membrane_grid.n_theta * membrane_grid.n_phi) if membrane else None
     derivative_free = settings.algorithm.startswith("LN_")
     # exact volume by construction (scaling about c₀₀) unless another equality is present
     by_scaling = settings.volume_by_scaling and target_area is None
@@ -267,63 +279,84 @@ def minimise(
         "history": [],
         "best_x": None,
         "f_trace": [],
+        "penalty_weight": 0.0,
     }
     t0 = time.perf_counter()
 
-    def scaled_to_volume(x):
-        """Coefficients about c₀₀ scaled by λ so the enclosed volume is exactly the target."""
-        z = free.full(x)
-        seen = state.get("scaled")
-        if seen is not None and np.array_equal(seen[0], x):
-            lam = seen[1]  # NLopt asks for the constraints at the objective's last point
-        else:
-            vol_z = volume(z, grid, orientation, gradient=False)[0]
-            lam = np.cbrt(target_volume / vol_z) if vol_z > 0 else np.nan
-        coeffs = z.copy()
-        coeffs[1:] *= lam
-        return coeffs, z, lam
+    def membrane_term(x, coeffs, z, lam, want_gradient):
+        """Penalty weight × membrane penetration of the shell ``coeffs`` (the scaled ``z``)."""
+        value, g, max_distance = _membrane_penalty(
+            tracker, membrane_grid, coeffs, reference_positions, ref_area, margin=MEMBRANE_MARGIN
+        )
+        state["max_distance"] = max_distance
+        weight = state["penalty_weight"]
+        if not want_gradient or g is None:
+            return weight * value, None
+        if by_scaling:  # chain rule through y = c₀₀ + λ(z − c₀₀), λ = (V0/V(z))^(1/3)
+            g_vol = volume(coeffs, grid, orientation)[1]
+            dz = z.copy()
+            dz[0] = 0.0
+            g_z = lam * g - (np.sum(g[1:] * dz[1:]) * lam**2 / (3.0 * target_volume)) * g_vol
+            g_z[0] = g[0]
+            g = g_z
+        return weight * value, free.restrict(g) * weight
 
     def objective(y, grad):
         x = y * scale
+        z = free.full(x)
+        want_gradient = grad.size > 0
         if by_scaling:
-            terms, lam = energy.at_volume(free.full(x), target_volume, gradient=grad.size > 0)
-            state["scaled"] = (x.copy(), lam)
+            terms, lam = energy.at_volume(z, target_volume, gradient=want_gradient)
+            coeffs = z.copy()
+            coeffs[1:] *= lam
         else:
-            terms = energy(free.full(x), gradient=grad.size > 0)
+            terms, lam = energy(z, gradient=want_gradient), 1.0
+            coeffs = z
         if not np.isfinite(terms.total):
             # a degenerate parameterisation (folded grid): stop and keep the last good iterate
             raise nlopt.ForcedStop("non-finite energy")
+        total = terms.total
+        g = free.restrict(terms.gradient) if want_gradient else None
+        if membrane is not None:
+            penalty, g_pen = membrane_term(x, coeffs, z, lam, want_gradient)
+            total += penalty
+            if g_pen is not None:
+                g = g + g_pen
         state["x"] = x.copy()
-        if grad.size > 0:
-            grad[:] = free.restrict(terms.gradient) * scale
+        if want_gradient:
+            grad[:] = g * scale
         state["evals"] += 1
         err = abs(terms.volume - target_volume) / target_volume
-        if err <= FEASIBLE_VOLUME_ERROR and terms.total < state["best"]:
-            if membrane is None:
-                state["best"], state["best_x"] = terms.total, x.copy()
-            else:  # accepted once the membrane constraint at this x is seen to hold
-                state["pending"] = (x.copy(), terms.total)
-        state["f_trace"].append(terms.total)
+        if err <= FEASIBLE_VOLUME_ERROR and total < state["best"]:
+            state["best"], state["best_x"] = total, x.copy()
+        state["f_trace"].append(total)
         now = time.perf_counter()
         if settings.progress_interval and now - state["last"] >= settings.progress_interval:
             state["history"].append((state["evals"], terms.total, err))
+            contact = ""
+            if membrane is not None and np.isfinite(state.get("max_distance", -np.inf)):
+                contact = f"  membrane {state['max_distance']:+.3f}um"
             log(
                 f"{label} eval {state['evals']:6d}  E={terms.total:.6e} "
-                f"(strain {terms.strain:.3e}, bending {terms.bending:.3e})  |dV|/V={err:.1e}  "
-                f"t={now - t0:.0f}s"
+                f"(strain {terms.strain:.3e}, bending {terms.bending:.3e})  |dV|/V={err:.1e}"
+                f"{contact}  t={now - t0:.0f}s"
             )
             state["last"] = now
-        return terms.total
+        return total
 
     # NLopt's augmented Lagrangian starts (from a feasible point) with penalty ρ = 10 whatever
-    # the energy scale; scale the constraints so a 0.1 % volume error (or a 0.1 µm membrane
-    # penetration over 1 % of the area) costs about the starting energy instead.
+    # the energy scale; scale the constraints so a 0.1 % volume error costs about the starting
+    # energy instead.
     f0 = max(abs(energy(start, gradient=False).total), 1e-3)
     scale = np.ones(n)
     if settings.precondition and not derivative_free:
         scale = degree_scaling(energy, free, start)
     eq_scale = 1e3 * np.sqrt(f0 / 5.0)
-    membrane_scale = 1e6 * np.sqrt(f0 / 5.0)
+    # membrane: a quadratic penalty on the penetration beyond the margin, stiffened until every
+    # grid point sits at least half the margin inside (penalty continuation). The aggregated
+    # penetration as an augmented-Lagrangian inequality had a vanishing gradient on its own
+    # boundary, and the line searches stalled whenever a large area touched the membrane.
+    state["penalty_weight"] = PENALTY_START * f0 / MEMBRANE_MARGIN**2
 
     def volume_constraint(y, grad):
         x = y * scale
@@ -339,118 +372,72 @@ def minimise(
             grad[:] = free.restrict(g) * (eq_scale / target_area) * scale
         return eq_scale * (value - target_area) / target_area
 
-    def _scaled_membrane(x, grad):
-        coeffs, z, lam = scaled_to_volume(x)
-        value, g, _ = _membrane_penalty(
-            membrane, membrane_grid, coeffs, reference_positions, ref_area, margin=MEMBRANE_MARGIN
-        )
-        if grad.size > 0 and g is None:
-            grad[:] = 0.0  # nothing outside the membrane: no need for the chain rule
-        elif grad.size > 0:
-            g_vol = volume(coeffs, grid, orientation)[1]
-            dz = z.copy()
-            dz[0] = 0.0
-            g_z = lam * g - (np.sum(g[1:] * dz[1:]) * lam**2 / (3.0 * target_volume)) * g_vol
-            g_z[0] = g[0]
-            grad[:] = free.restrict(g_z) * membrane_scale * scale
-        return value * membrane_scale
-
-    def membrane_constraint(y, grad):
-        x = y * scale
-        value = _membrane_value(x, grad)
-        pending = state.get("pending")
-        if pending is not None and value == 0.0 and np.array_equal(pending[0], x):
-            if pending[1] < state["best"]:
-                state["best"], state["best_x"] = pending[1], pending[0]
-        state["pending"] = None
-        return value
-
-    def _membrane_value(x, grad):
-        if by_scaling:  # the membrane sees the same (scaled) shell as the energy
-            return _scaled_membrane(x, grad)
-        value, g, _ = _membrane_penalty(
-            membrane,
-            membrane_grid,
-            free.full(x),
-            reference_positions,
-            ref_area,
-            margin=MEMBRANE_MARGIN,
-        )
-        if grad.size > 0:
-            grad[:] = 0.0 if g is None else free.restrict(g) * membrane_scale * scale
-        return value * membrane_scale
-
+    equalities = []
+    if not by_scaling:
+        equalities.append(volume_constraint)
+    if target_area is not None:
+        equalities.append(area_constraint)
+    algorithm = getattr(nlopt, settings.algorithm)
     if settings.algorithm == "LD_SLSQP":
-        # handles equality and inequality constraints itself; dense QP, small problems only
+        # handles equality constraints itself; dense QP, small problems only
         outer = nlopt.opt(nlopt.LD_SLSQP, n)
-    else:
-        local = nlopt.opt(getattr(nlopt, settings.algorithm), n)
+    elif equalities:
+        local = nlopt.opt(algorithm, n)
         local.set_ftol_rel(settings.ftol_rel)
         local.set_xtol_rel(settings.xtol_rel)
         if settings.algorithm == "LD_LBFGS":
             local.set_vector_storage(20)
         outer = nlopt.opt(nlopt.LN_AUGLAG if derivative_free else nlopt.LD_AUGLAG, n)
         outer.set_local_optimizer(local)
+    else:  # the volume is exact by scaling and the membrane is a penalty: no constraints left
+        outer = nlopt.opt(algorithm, n)
+        if settings.algorithm == "LD_LBFGS":
+            outer.set_vector_storage(20)
     outer.set_min_objective(objective)
     y_start = free.free(start) / scale
     outer.set_lower_bounds(y_start - COEFFICIENT_BOUND / scale)
     outer.set_upper_bounds(y_start + COEFFICIENT_BOUND / scale)
-    if not by_scaling:
-        outer.add_equality_constraint(volume_constraint, settings.volume_tolerance * eq_scale)
-    if target_area is not None:
-        outer.add_equality_constraint(area_constraint, settings.volume_tolerance * eq_scale)
-    if membrane is not None:
-        outer.add_inequality_constraint(membrane_constraint, 1e-10)
+    for constraint in equalities:
+        outer.add_equality_constraint(constraint, settings.volume_tolerance * eq_scale)
     outer.set_ftol_rel(settings.ftol_rel)
     outer.set_xtol_rel(settings.xtol_rel)
-    outer.set_maxeval(settings.max_evaluations)
-    outer.set_maxtime(settings.max_time)
     if derivative_free:
         step = np.maximum(np.abs(free.free(start)), 1e-2)
         outer.set_initial_step(0.01 * step / scale)
     x = free.free(start)
     state["x"] = x.copy()
-    attempts = []
-    for _ in range(1 + settings.restarts):
-        try:
-            x = outer.optimize(x / scale) * scale
-            code = outer.last_optimize_result()
-        except nlopt.RoundoffLimited:
-            code, x = -4, state["x"]
-        except nlopt.ForcedStop:
-            code, x = -5, state["x"]
-        except Exception as exc:  # NLopt's generic failure (nlopt.runtime_error): keep the iterate
-            log(f"{label} NLopt stopped: {type(exc).__name__}: {exc}")
-            code, x = -1, state["x"]
-        attempts.append(_RESULT_NAMES.get(code, str(code)))
-        if code not in (-1, -4, -5):
-            break
-        # NLopt's L-BFGS line search fails (or hits roundoff) at a flat minimum as well as on
-        # the way: go back to the best (near-)feasible iterate, and call it converged when the
-        # best energy has stalled over the last stretch of evaluations
-        if state["best_x"] is not None:
-            x = state["best_x"]
-        # converged only if the optimiser sits at the best feasible point: the last
-        # evaluations' energies agree with it (not merely "no feasible improvement", which
-        # also happens while it wanders through slightly infeasible, lower-energy points)
-        recent = np.array(state["f_trace"][-STALL_WINDOW:])
-        if state["best_x"] is not None and recent.size == STALL_WINDOW:
-            spread = float(np.max(np.abs(recent - state["best"])) / abs(state["best"]))
-            if spread < STALL_TOLERANCE:
-                attempts[-1] += f" (at the best feasible point: last {STALL_WINDOW} energies "
-                attempts[-1] += f"within {spread:.1e})"
-                code = 3
-                break
-        budget_left = state["evals"] < settings.max_evaluations and (
-            time.perf_counter() - t0 < settings.max_time
+    attempts: list[str] = []
+    code = 1
+    for level in range(PENALTY_LEVELS if membrane is not None else 1):
+        if level:
+            state["penalty_weight"] *= PENALTY_GROWTH
+            state["best"], state["best_x"], state["f_trace"] = np.inf, None, []
+            log(
+                f"{label} membrane: a grid point {state['max_distance']:+.3f} um from the "
+                f"membrane (allowed {-0.5 * MEMBRANE_MARGIN:+.3f}); penalty x{PENALTY_GROWTH:g}"
+            )
+        x, code = _optimise_with_restarts(
+            outer, nlopt, x, scale, state, settings, t0, attempts, label, log
         )
-        if not budget_left:
+        if membrane is None or code not in (1, 3, 4):
             break
-        log(
-            f"{label} restarting from the best iterate after '{attempts[-1]}' "
-            f"at evaluation {state['evals']}"
+        objective(x / scale, np.empty(0))  # the penetration at the accepted point
+        if state["max_distance"] <= -0.5 * MEMBRANE_MARGIN:
+            break
+        if not _budget_left(state, settings, t0):
+            code = 6
+            break
+    else:
+        attempts.append(
+            f"membrane penetration {state['max_distance']:+.3f} um after "
+            f"{PENALTY_LEVELS} penalty levels"
         )
-    final = scaled_to_volume(x)[0] if by_scaling else free.full(x)
+        code = -4
+    if by_scaling:
+        final = free.full(x)
+        final[1:] *= np.cbrt(target_volume / volume(final, grid, orientation, gradient=False)[0])
+    else:
+        final = free.full(x)
     targets = [(lambda c, g=True: volume(c, grid, orientation, g), target_volume)]
     if target_area is not None:
         targets.append((lambda c, g=True: area(c, grid, g), target_area))
@@ -469,6 +456,60 @@ def minimise(
         wall_time=time.perf_counter() - t0,
         history=state["history"],
     )
+
+
+def _budget_left(state: dict, settings: SolverSettings, t0: float) -> bool:
+    return state["evals"] < settings.max_evaluations and (
+        time.perf_counter() - t0 < settings.max_time
+    )
+
+
+def _optimise_with_restarts(outer, nlopt, x, scale, state, settings, t0, attempts, label, log):
+    """Run NLopt from ``x`` within the remaining budget; restart after line-search failures.
+
+    Returns the accepted free vector and NLopt's result code (3 also for a stall at the best
+    feasible point, see :data:`STALL_TOLERANCE`).
+    """
+    code = -1
+    for _ in range(1 + settings.restarts):
+        outer.set_maxeval(max(settings.max_evaluations - state["evals"], 1))
+        outer.set_maxtime(max(settings.max_time - (time.perf_counter() - t0), 1e-3))
+        try:
+            x = outer.optimize(x / scale) * scale
+            code = outer.last_optimize_result()
+        except nlopt.RoundoffLimited:
+            code, x = -4, state["x"]
+        except nlopt.ForcedStop:
+            code, x = -5, state["x"]
+        except Exception as exc:  # NLopt's generic failure (nlopt.runtime_error): keep the iterate
+            log(f"{label} NLopt stopped: {type(exc).__name__}: {exc}")
+            code, x = -1, state["x"]
+        attempts.append(_RESULT_NAMES.get(code, str(code)))
+        if code not in (-1, -4, -5):
+            break
+        # NLopt's L-BFGS line search fails (or hits roundoff) at a flat minimum as well as on
+        # the way: go back to the best (volume-feasible) iterate, and call it converged when
+        # the best value has stalled over the last stretch of evaluations
+        if state["best_x"] is not None:
+            x = state["best_x"]
+        # converged only if the optimiser sits at the best feasible point: the last
+        # evaluations' values agree with it (not merely "no feasible improvement", which
+        # also happens while it wanders through slightly infeasible, lower-value points)
+        recent = np.array(state["f_trace"][-STALL_WINDOW:])
+        if state["best_x"] is not None and recent.size == STALL_WINDOW:
+            spread = float(np.max(np.abs(recent - state["best"])) / abs(state["best"]))
+            if spread < STALL_TOLERANCE:
+                attempts[-1] += f" (at the best feasible point: last {STALL_WINDOW} values "
+                attempts[-1] += f"within {spread:.1e})"
+                code = 3
+                break
+        if not _budget_left(state, settings, t0):
+            break
+        log(
+            f"{label} restarting from the best iterate after '{attempts[-1]}' "
+            f"at evaluation {state['evals']}"
+        )
+    return x, code
 
 
 def degree_scaling(
