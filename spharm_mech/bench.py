@@ -111,7 +111,7 @@ def run_benchmarks(stages: list[str], print_line: Callable[[str], None] = print)
     if "compare" in stages:
         from spharm_mech.analysis.bench import bench_compare
 
-        results["compare"] = bench_compare()
+        results["compare"] = bench_compare(print_line=print_line)
     if "mechanics" in stages:
         original = DATA_DIR / "spharm_mech_original" / "vfi_result.shp3"
         if not original.is_file():

@@ -27,9 +27,11 @@ material points:
     Circular mean (deg) and mean resultant length of the flow angle ψ in the
     embryo frame (:mod:`spharm_mech.analysis.regions`): the rose plots' summary.
 
-Confidence intervals: seeded Poisson bootstrap (each point's weight ~ Poisson(1),
-equivalent to the multinomial bootstrap for large N and vectorised as one matrix
-product of weights × per-point sums), percentile 95 % intervals.
+Confidence intervals: seeded nonparametric bootstrap (N points resampled with
+replacement, per region), percentile 95 % intervals. Every bootstrapped metric is
+a function of column sums of per-point terms, so a resample's metrics need only
+its multiplicities: all resample indices are drawn at once and the sums are one
+matrix product (:func:`bootstrap_sums`).
 
 Table columns: ``comparison, source, region, metric, value, ci_low, ci_high, n, unit``.
 """
@@ -44,7 +46,7 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy import stats
 
-from spharm_mech.analysis.flow import DEFAULT_DT, flow_at
+from spharm_mech.analysis.flow import DEFAULT_DT, flow_at, projection_mesh
 from spharm_mech.analysis.observations import ObservedCells, ObservedFlow
 from spharm_mech.analysis.regions import (
     DEFAULT_REGIONS,
@@ -115,12 +117,15 @@ def circular_mean(angles: NDArray, weights: NDArray | None = None) -> tuple[floa
     return float(np.degrees(np.arctan2(s, c))), float(np.hypot(c, s))
 
 
-def _per_point_terms(sim: NDArray, obs: NDArray, normals: NDArray, min_speed: float) -> NDArray:
-    """(N, 12) per-point terms whose (weighted) sums give every paired metric."""
+def _per_point_terms(
+    sim: NDArray, obs: NDArray, normals: NDArray, min_speed: float
+) -> tuple[NDArray, NDArray]:
+    """(N, 12) per-point terms whose (weighted) sums give every paired metric, and the
+    signed angles (deg) from ``sim`` to ``obs``."""
     dev = signed_angle(sim, obs, normals)
     valid = (np.linalg.norm(sim, axis=1) > min_speed) & (np.linalg.norm(obs, axis=1) > min_speed)
     rad = np.radians(dev)
-    return np.column_stack(
+    terms = np.column_stack(
         [
             valid,
             np.where(valid, np.abs(dev), 0.0),
@@ -134,6 +139,7 @@ def _per_point_terms(sim: NDArray, obs: NDArray, normals: NDArray, min_speed: fl
             np.ones(len(sim)),
         ]
     )
+    return terms, dev
 
 
 def _metrics_from_sums(q: NDArray) -> dict[str, NDArray]:
@@ -147,6 +153,67 @@ def _metrics_from_sums(q: NDArray) -> dict[str, NDArray]:
             "inner_product": so / np.sqrt(ss * oo),
             "fve": 1.0 - res / tot,
         }
+
+
+def bootstrap_sums(
+    terms: NDArray[np.float64],
+    n_boot: int,
+    rng: np.random.Generator,
+    *,
+    max_indices: int = 4_000_000,
+) -> NDArray[np.float64]:
+    """Column sums of ``terms`` over ``n_boot`` bootstrap resamples of its rows.
+
+    The resample indices of a batch of replicates are drawn at once
+    (``rng.integers``, ``(batch, N)``); each replicate's multiplicities come from
+    one ``bincount`` and all sums from one matrix product multiplicities ×
+    terms, so no ``(n_boot, N, T)`` gather is ever formed.
+
+    Parameters
+    ----------
+    terms : (N, T) float
+    n_boot : int
+    rng : numpy.random.Generator
+    max_indices : int
+        Indices drawn per batch (memory ~ 12 bytes each).
+
+    Returns
+    -------
+    (n_boot, T) float
+        Row ``b`` is ``Σ_i terms[idx_b[i]]`` for the ``b``-th resample ``idx_b`` of size N.
+    """
+    n = terms.shape[0]
+    out = np.empty((n_boot, terms.shape[1]))
+    batch = max(1, max_indices // max(n, 1))
+    dtype = np.int32 if n < 2**31 else np.int64
+    for start in range(0, n_boot, batch):
+        stop = min(n_boot, start + batch)
+        idx = rng.integers(0, n, size=(stop - start, n), dtype=dtype)
+        counts = np.empty((stop - start, n))
+        for i, row in enumerate(idx):
+            counts[i] = np.bincount(row, minlength=n)
+        out[start:stop] = counts @ terms
+    return out
+
+
+def _paired_metrics(
+    terms: NDArray, dev: NDArray, n_boot: int, seed: int
+) -> dict[str, tuple[float, float, float]]:
+    """Metrics with percentile intervals from the per-point terms and signed angles."""
+    point = _metrics_from_sums(terms.sum(axis=0))
+    out = {k: (float(v), np.nan, np.nan) for k, v in point.items()}
+    if n_boot > 0 and len(terms) > 1:
+        boot = _metrics_from_sums(bootstrap_sums(terms, n_boot, np.random.default_rng(seed)))
+        for k, v in boot.items():
+            lo, hi = np.nanpercentile(v, [2.5, 97.5]) if np.isfinite(v).any() else (np.nan,) * 2
+            out[k] = (out[k][0], float(lo), float(hi))
+    valid = np.abs(dev)[terms[:, 0] > 0]
+    out["median_angular_deviation"] = (
+        float(np.median(valid)) if valid.size else np.nan,
+        np.nan,
+        np.nan,
+    )
+    return out
 
 
 def flow_metrics(
@@ -178,27 +245,8 @@ def flow_metrics(
     dict of str to (value, ci_low, ci_high)
     """
     sim, obs, normals = (np.asarray(a, dtype=float).reshape(-1, 3) for a in (sim, obs, normals))
-    terms = _per_point_terms(sim, obs, normals, min_speed)
-    point = _metrics_from_sums(terms.sum(axis=0))
-    dev = np.abs(signed_angle(sim, obs, normals))[terms[:, 0] > 0]
-    out = {k: (float(v), np.nan, np.nan) for k, v in point.items()}
-    if n_boot > 0 and len(sim) > 1:
-        rng = np.random.default_rng(seed)
-        boots = []
-        chunk = max(1, int(2e7 // max(len(sim), 1)))
-        for start in range(0, n_boot, chunk):
-            w = rng.poisson(1.0, size=(min(chunk, n_boot - start), len(sim))).astype(float)
-            boots.append(w @ terms)
-        boot = _metrics_from_sums(np.concatenate(boots))
-        for k, v in boot.items():
-            lo, hi = np.nanpercentile(v, [2.5, 97.5]) if np.isfinite(v).any() else (np.nan,) * 2
-            out[k] = (out[k][0], float(lo), float(hi))
-    out["median_angular_deviation"] = (
-        float(np.median(dev)) if dev.size else np.nan,
-        np.nan,
-        np.nan,
-    )
-    return out
+    terms, dev = _per_point_terms(sim, obs, normals, min_speed)
+    return _paired_metrics(terms, dev, n_boot, seed)
 
 
 def speed_metrics(sim_speed: NDArray, obs_speed: NDArray) -> dict[str, float]:
@@ -213,6 +261,12 @@ def speed_metrics(sim_speed: NDArray, obs_speed: NDArray) -> dict[str, float]:
         "speed_ks_pvalue": float(ks.pvalue),
         "speed_wasserstein": float(stats.wasserstein_distance(sim_speed, obs_speed)),
     }
+
+
+def ap_extent(shape: SHShape) -> tuple[float, float]:
+    """Smallest and largest canonical x (µm, a-p) of an outline (level-4 ring mesh, poles exact)."""
+    verts = projection_mesh(shape, 4).verts
+    return float(verts[:, 0].min()), float(verts[:, 0].max())
 
 
 # -- the flow comparison ----------------------------------------------------------------------
@@ -277,8 +331,7 @@ def compare_flow(
     sim_v = pred.tangential_velocity
     obs_v = project_tangent(observed.velocity, normals)
     if x_extent is None:
-        verts = reference.triangulate(4).verts
-        x_extent = (float(verts[:, 0].min()), float(verts[:, 0].max()))
+        x_extent = ap_extent(reference)
     coords = embryo_coordinates(pred.position, x_extent)
     e_ap, e_dv = tangent_frame(pred.position, normals)
     masks = region_masks(coords, regions)
@@ -288,6 +341,7 @@ def compare_flow(
     obs_speed = np.linalg.norm(obs_v, axis=1)
     sim_angle = flow_angles(sim_v, e_ap, e_dv)
     obs_angle = flow_angles(obs_v, e_ap, e_dv)
+    terms, deviation = _per_point_terms(sim_v, obs_v, normals, 1e-9)
     rows = []
     for region, mask in masks.items():
         m = mask & near
@@ -295,7 +349,7 @@ def compare_flow(
         if n == 0:
             rows.append((name, source, region, "n_points", 0.0, np.nan, np.nan, 0, "1"))
             continue
-        metrics = flow_metrics(sim_v[m], obs_v[m], normals[m], n_boot=n_boot, seed=seed)
+        metrics = _paired_metrics(terms[m], deviation[m], n_boot, seed)
         metrics.update(
             {k: (v, np.nan, np.nan) for k, v in speed_metrics(sim_speed[m], obs_speed[m]).items()}
         )
@@ -319,7 +373,7 @@ def compare_flow(
     pts[["obs_vx", "obs_vy", "obs_vz"]] = obs_v
     pts["sim_speed"], pts["obs_speed"] = sim_speed, obs_speed
     pts["sim_angle"], pts["obs_angle"] = sim_angle, obs_angle
-    pts["deviation"] = signed_angle(sim_v, obs_v, normals)
+    pts["deviation"] = deviation
     pts["source"] = source
     return FlowComparison(table, pts, tuple(regions), observed.synthetic)
 
@@ -383,9 +437,8 @@ def compare_anisotropy(
     t = cells.table
     strain = strain_at(reference, deformed, t["theta"].to_numpy(), t["phi"].to_numpy())
     ratio, elong = strain.ap_anisotropy()
-    verts = reference.triangulate(4).verts
     pos = reference.positions(t["theta"].to_numpy(), t["phi"].to_numpy())
-    coords = embryo_coordinates(pos, (float(verts[:, 0].min()), float(verts[:, 0].max())))
+    coords = embryo_coordinates(pos, ap_extent(reference))
     masks = region_masks(coords, tuple(regions) + tuple(extra_regions))
     near = t["near_surface"].to_numpy(bool)
     source = "synthetic" if cells.synthetic else "observed"

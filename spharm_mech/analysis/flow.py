@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from spharm_mech.sh.transform import SHGrid, evaluate_many
 from spharm_mech.surface.registration import distances_to_mesh
+from spharm_mech.surface.rings import ring_triangulation
 from spharm_mech.surface.shape import SHShape, Triangulation
 from spharm_mech.surface.triangulate import angles_to_unit_vectors, unit_vectors_to_angles
 
@@ -280,33 +281,62 @@ class Projection:
     distance: NDArray[np.float64]
 
 
+#: Edge length (rad on the parameter sphere) of the default projection mesh: ~2.3 µm on an
+#: embryo. On the L = 36 egg outline the projected material point is within 0.08 µm of
+#: the exact one (0.09 µm with the level-6 icosphere it replaces; cells are ~5 µm).
+PROJECTION_SPACING = 1.0 / 64.0
+
+
+def projection_mesh(shape: SHShape | NDArray, level: int | None = None) -> Triangulation:
+    """The triangulation that :func:`project_to_surface` uses by default.
+
+    A ring triangulation (:func:`~spharm_mech.surface.rings.ring_triangulation`):
+    exact vertex positions from one Legendre table per row of constant θ, ~15x
+    faster to build than the icosphere of :meth:`SHShape.triangulate` at the
+    same resolution. Fields are not evaluated.
+
+    Parameters
+    ----------
+    shape : SHShape or (ncoef, 3) float
+    level : int, optional
+        Mean edge length of the icosphere of that level; default
+        :data:`PROJECTION_SPACING` (a little finer than level 6).
+    """
+    geometry_only = SHShape(_coeffs(shape))
+    if level is None:
+        return ring_triangulation(geometry_only, spacing=PROJECTION_SPACING)
+    return ring_triangulation(geometry_only, level)
+
+
 def project_to_surface(
     shape: SHShape | NDArray,
     points: NDArray[np.float64],
-    level: int = 6,
+    level: int | None = None,
     mesh: Triangulation | None = None,
 ) -> Projection:
     """Project points to the closest point of a shape and read off its (θ, φ).
 
-    The shape is triangulated (icosphere ``level``; 6 → 81,920 triangles, edges
-    ~2 µm on an embryo), the closest triangle and barycentric coordinates come
-    from :func:`~spharm_mech.surface.registration.distances_to_mesh`, and the
-    vertices' parameter unit vectors are interpolated barycentrically and
-    renormalised. The parameter error is O(edge²·curvature), ≪ 0.1 µm on an embryo.
+    The shape is triangulated (:func:`projection_mesh`), the closest triangle and
+    barycentric coordinates come from
+    :func:`~spharm_mech.surface.registration.distances_to_mesh` (open3d's
+    raycasting scene), and the vertices' parameter unit vectors are interpolated
+    barycentrically and renormalised. The parameter error is O(edge²·curvature):
+    ≤ 0.08 µm on the surface for an embryo-sized outline with the default mesh.
 
     Parameters
     ----------
     shape : SHShape or (ncoef, 3) float
     points : (N, 3) float
         Query points (µm, in the shape's frame).
-    level : int
-        Icosphere level of the triangulation.
+    level : int, optional
+        Resolution of the projection mesh (see :func:`projection_mesh`).
     mesh : Triangulation, optional
-        A precomputed triangulation of ``shape`` (overrides ``level``).
+        A precomputed triangulation of ``shape`` with the parameter angles of its
+        vertices (overrides ``level``).
     """
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     if mesh is None:
-        mesh = SHShape(_coeffs(shape)).triangulate(level)
+        mesh = projection_mesh(shape, level)
     distance, tri, bary = distances_to_mesh(points, mesh.verts, mesh.faces)
     corners = mesh.faces[tri]  # (N, 3)
     u = angles_to_unit_vectors(mesh.theta, mesh.phi)
@@ -322,7 +352,7 @@ def flow_at_points(
     deformed: SHShape | NDArray,
     points: NDArray[np.float64],
     dt: float = DEFAULT_DT,
-    level: int = 6,
+    level: int | None = None,
 ) -> tuple[FlowField, Projection]:
     """Flow at the material points closest to query points ``(N, 3)`` (µm)."""
     proj = project_to_surface(reference, points, level)
@@ -337,6 +367,8 @@ __all__ = [
     "flow_at_points",
     "flow_on_grid",
     "flow_on_triangulation",
+    "PROJECTION_SPACING",
     "project_to_surface",
+    "projection_mesh",
     "surface_frame_at",
 ]

@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from spharm_mech.analysis.flow import Projection, project_to_surface
+from spharm_mech.analysis.flow import Projection, project_to_surface, projection_mesh
 from spharm_mech.errors import InputError
 from spharm_mech.surface.registration import RigidTransform, rigid_register
 from spharm_mech.surface.shape import SHShape, Triangulation
@@ -421,13 +421,29 @@ def register_observations(
     return tr, info
 
 
+def _registration_mesh(
+    reference: SHShape,
+    level: int | None,
+    transform: RigidTransform | Mapping | None,
+    refine: bool,
+    projection: Triangulation,
+) -> Triangulation:
+    """What :func:`register_observations` matches against: for ICP the icosphere
+    vertices it was validated with (point-to-vertex ICP on a smooth outline depends on
+    the vertex layout), else the projection mesh (only its extent is used, for the
+    units check)."""
+    if transform is None or refine:
+        return SHShape(reference.coeffs).triangulate(6 if level is None else level)
+    return projection
+
+
 def attach_to_surface(
     observed: ObservedFlow,
     reference: SHShape,
     *,
     transform: RigidTransform | Mapping | None = None,
     refine: bool = False,
-    level: int = 6,
+    level: int | None = None,
     max_distance: float = DEFAULT_MAX_DISTANCE,
     mesh: Triangulation | None = None,
     where: str = "tracks",
@@ -438,10 +454,20 @@ def attach_to_surface(
     Returns a new :class:`ObservedFlow` in the canonical frame with ``projection``
     and ``near_surface`` set; tracks farther than ``max_distance`` (µm) from the
     outline are flagged (and counted in ``report``), not removed.
+
+    ``mesh`` (default :func:`~spharm_mech.analysis.flow.projection_mesh` of
+    ``level``) is the projection mesh; registration by ICP (``refine`` or no
+    ``transform``) matches against the vertices of the icosphere triangulation of
+    ``level`` (default 6), built only then.
     """
-    mesh = mesh or reference.triangulate(level)
+    mesh = mesh or projection_mesh(reference, level)
     tr, info = register_observations(
-        observed.start, mesh, transform, refine=refine, where=where, log=log
+        observed.start,
+        _registration_mesh(reference, level, transform, refine, mesh),
+        transform,
+        refine=refine,
+        where=where,
+        log=log,
     )
     start, end = tr.apply(observed.start), tr.apply(observed.end)
     proj = project_to_surface(reference, start, mesh=mesh)
@@ -493,7 +519,7 @@ def map_cells(
     transform: RigidTransform | Mapping | None = None,
     refine: bool = False,
     surface: SHShape | None = None,
-    level: int = 6,
+    level: int | None = None,
     max_distance: float = DEFAULT_MAX_DISTANCE,
     where: str = "cells",
     log: Callable[[str], None] | None = None,
@@ -514,17 +540,24 @@ def map_cells(
     from spharm_mech.analysis.flow import surface_frame_at
     from spharm_mech.analysis.strain import tensor_ap_anisotropy
 
-    mesh = reference.triangulate(level)
+    mesh = projection_mesh(reference, level)
     surface = surface or reference
     points = table[["x", "y", "z"]].to_numpy(float)
-    tr, info = register_observations(points, mesh, transform, refine=refine, where=where, log=log)
+    tr, info = register_observations(
+        points,
+        _registration_mesh(reference, level, transform, refine, mesh),
+        transform,
+        refine=refine,
+        where=where,
+        log=log,
+    )
     moved = tr.apply(points)
     rot = tr.matrix
     tensors = np.einsum("ij,njk,lk->nil", rot, tensors, rot)
     proj = project_to_surface(
         surface,
         moved,
-        mesh=mesh if surface is reference else SHShape(surface.coeffs).triangulate(level),
+        mesh=mesh if surface is reference else projection_mesh(surface, level),
     )
     normal = surface_frame_at(surface.coeffs, proj.theta, proj.phi)["normal"]
     ratio, elong = tensor_ap_anisotropy(tensors, normal)

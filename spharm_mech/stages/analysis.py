@@ -24,7 +24,12 @@ import numpy as np
 import pandas as pd
 
 from spharm_mech.analysis.compare import compare_anisotropy, compare_flow
-from spharm_mech.analysis.flow import DEFAULT_DT, flow_on_triangulation, surface_frame_at
+from spharm_mech.analysis.flow import (
+    DEFAULT_DT,
+    flow_on_triangulation,
+    projection_mesh,
+    surface_frame_at,
+)
 from spharm_mech.analysis.indicators import flow_indicators
 from spharm_mech.analysis.observations import (
     DEFAULT_MAX_DISTANCE,
@@ -155,7 +160,7 @@ def compare_tracks(
             log=log,
         )
         transform = read_transform(transform_path) if transform_path else None
-        mesh = reference.triangulate(6)
+        mesh = projection_mesh(reference)
         observed = attach_to_surface(
             observed,
             reference,
@@ -209,7 +214,7 @@ def compare_tracks(
             ],
             synthetic=syn,
         )
-        coarse = reference.triangulate(4)
+        coarse = projection_mesh(reference, 4)
         vn = surface_frame_at(reference.coeffs, coarse.theta, coarse.phi)["normal"]
         vi, _ = interpolate_on_surface(
             pos, pts[["obs_vx", "obs_vy", "obs_vz"]].to_numpy(), coarse.verts, vn
