@@ -169,7 +169,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_predict(args: argparse.Namespace) -> int:
     from spharm_mech.stages.analysis import predict_fields
 
-    predict_fields(args.reference, args.deformed, args.output, dt=args.dt, level=args.level)
+    predict_fields(
+        args.reference,
+        args.deformed,
+        args.output,
+        dt=args.dt,
+        level=args.level,
+        mirror=args.mirror,
+    )
     print(f"predicted flow and anisotropy: {args.output}")
     return 0
 
@@ -192,6 +199,7 @@ def _cmd_compare_tracks(args: argparse.Namespace) -> int:
         max_distance=args.max_distance,
         n_boot=args.n_boot,
         seed=args.seed,
+        mirror=args.mirror,
     )
     print(f"flow comparison: {args.output}")
     return 0
@@ -209,6 +217,7 @@ def _cmd_compare_cells(args: argparse.Namespace) -> int:
         max_distance=args.max_distance,
         n_boot=args.n_boot,
         seed=args.seed,
+        mirror=args.mirror,
     )
     print(f"anisotropy comparison: {args.output}")
     return 0
@@ -225,6 +234,7 @@ def _cmd_synthetic_observations(args: argparse.Namespace) -> int:
         n_cells=args.n_cells,
         noise=args.noise,
         seed=args.seed,
+        mirror=args.mirror,
     )
     print(f"synthetic observations (labelled synthetic): {args.output}")
     return 0
@@ -258,6 +268,20 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     run_benchmarks(args.stage)
     return 0
+
+
+def _add_reference_arguments(p: argparse.ArgumentParser, deformed: str = "deformed") -> None:
+    """Positional reference + step, and the mirror setting of the step's simulation."""
+    p.add_argument("reference", type=Path, help="undeformed .shp3 (a run's activity.shp3)")
+    p.add_argument(deformed, type=Path, help="a simulated step's shape.shp3")
+    p.add_argument(
+        "--mirror",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="the simulation imposed sagittal mirror symmetry, so displacements are taken "
+        "from the mirror projection of the reference (default: as the step's sidecar "
+        "says, else inferred from the shapes)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -410,16 +434,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("predict", help="flow, strain and a-p anisotropy of a simulated step")
-    p.add_argument("reference", type=Path, help="undeformed .shp3")
-    p.add_argument("deformed", type=Path, help="a step's shape.shp3")
+    _add_reference_arguments(p)
     p.add_argument("-o", "--output", required=True, type=Path)
     p.add_argument("--dt", type=float, default=10.0, help="minutes per step (velocity = u/dt)")
     p.add_argument("--level", type=int, default=5, help="icosphere level of the output mesh")
     p.set_defaults(func=_cmd_predict)
 
     p = sub.add_parser("compare-tracks", help="simulated flow vs tracked cells, per region")
-    p.add_argument("reference", type=Path)
-    p.add_argument("deformed", type=Path)
+    _add_reference_arguments(p)
     p.add_argument("tracks", type=Path, help="TrackMate spots CSV or track_id,t,x,y,z CSV")
     p.add_argument("-o", "--output", required=True, type=Path)
     p.add_argument("--t0", type=float, required=True, help="first time point (or frame)")
@@ -435,8 +457,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_compare_tracks)
 
     p = sub.add_parser("compare-cells", help="simulated vs segmented-cell a-p anisotropy")
-    p.add_argument("reference", type=Path)
-    p.add_argument("deformed", type=Path)
+    _add_reference_arguments(p)
     p.add_argument("cells", type=Path, help="CSV of centroids + semi-axes or covariances")
     p.add_argument("-o", "--output", required=True, type=Path)
     p.add_argument("--transform", type=Path, default=None)
@@ -448,8 +469,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "synthetic-observations", help="synthetic tracks and cells from a known deformed shape"
     )
-    p.add_argument("reference", type=Path)
-    p.add_argument("truth", type=Path, help="deformed shape the observations follow")
+    _add_reference_arguments(p, "truth")
     p.add_argument("-o", "--output", required=True, type=Path)
     p.add_argument("--n-tracks", type=int, default=300)
     p.add_argument("--n-cells", type=int, default=1000)

@@ -81,3 +81,21 @@ def test_synthetic_export_align(tmp_path):
     assert out.returncode == 0, out.stderr
     out = run("align", shape, "-o", tmp_path / "b.shp3", "--ventral-field", "nope")
     assert out.returncode == 2 and "no field 'nope'" in out.stderr
+
+
+def test_predict_takes_the_mirror_projection_the_simulation_used(tmp_path):
+    from spharm_mech.surface.align import mirror_mask, symmetrize
+    from spharm_mech.synthetic.embryo import egg_outline
+
+    egg = egg_outline(4)
+    egg[~mirror_mask(4)] += 2.0  # a mirror-asymmetric outline (um)
+    ref = write_shp3(SHShape(egg), tmp_path / "activity.shp3")
+    step = symmetrize(SHShape(egg))  # what a mirror: true run deforms ...
+    step = SHShape(step.coeffs * 1.01, {}, {"simulation": {"mirror": True}})  # ... and records
+    step_file = write_shp3(step, tmp_path / "shape.shp3")
+    for flag, mirrored, source in (([], True, "sidecar"), (["--no-mirror"], False, "given")):
+        out = run("predict", ref, step_file, "-o", tmp_path / "p", "--level", "2", *flag)
+        assert out.returncode == 0, out.stderr
+        ind = json.loads((tmp_path / "p" / "indicators.json").read_text())
+        assert ind["reference_mirrored"] is mirrored and ind["mirror_source"] == source
+        assert ind["reference"] == str(ref)

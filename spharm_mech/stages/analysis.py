@@ -10,6 +10,12 @@ Outputs (each function writes into ``out_dir``)::
     run_symmetry_study replicates.csv, summary.csv, summary.json, symmetry.png
 
 Synthetic inputs are labelled ``synthetic`` in every table, JSON and figure title.
+
+Displacements are taken from the undeformed shape the simulation really started
+from: with mirror symmetry (``mirror``, default from the step's sidecar) the
+sagittal mirror projection of the given reference
+(:func:`~spharm_mech.analysis.reference.simulation_reference`); the JSON outputs
+name the given file and say ``reference_mirrored``.
 """
 
 from __future__ import annotations
@@ -41,6 +47,7 @@ from spharm_mech.analysis.observations import (
     read_transform,
     track_displacements,
 )
+from spharm_mech.analysis.reference import simulation_reference
 from spharm_mech.analysis.regions import embryo_coordinates, regions_from_config
 from spharm_mech.analysis.strain import strain_at
 from spharm_mech.io.shp3 import read_shp3
@@ -56,6 +63,28 @@ def _json(path: Path, data: Mapping) -> None:
     path.write_text(json.dumps(data, indent=2, default=lambda o: np.asarray(o).tolist()) + "\n")
 
 
+def _read_pair(
+    reference_path: PathLike,
+    deformed_path: PathLike,
+    mirror: bool | None,
+    log: Callable[[str], None],
+):
+    """The step and the undeformed shape its simulation started from, plus what was decided.
+
+    See :func:`~spharm_mech.analysis.reference.simulation_reference`: with mirror
+    symmetry the displacements are taken from the sagittal mirror projection of the
+    given reference (``mirror`` None: as the step's sidecar says, else inferred).
+    """
+    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
+    reference, info = simulation_reference(reference, deformed, mirror)
+    if info["reference_mirrored"]:
+        log(
+            f"reference: the sagittal mirror projection of {reference_path} (the simulation "
+            f"imposed mirror symmetry; {info['mirror_source']})"
+        )
+    return reference, deformed, {"reference": str(reference_path), **info}
+
+
 def predict_fields(
     reference_path: PathLike,
     deformed_path: PathLike,
@@ -63,16 +92,21 @@ def predict_fields(
     *,
     dt: float = DEFAULT_DT,
     level: int = 5,
+    mirror: bool | None = None,
     log: Callable[[str], None] | None = None,
 ) -> dict:
     """Displacement, velocity, strain and a-p anisotropy of a simulated step on a mesh.
+
+    ``mirror``: whether the simulation imposed sagittal mirror symmetry, so that
+    displacements are taken from the mirror projection of the reference (default:
+    from the step's sidecar, else inferred; :func:`_read_pair`).
 
     Returns the indicators (:func:`~spharm_mech.analysis.indicators.flow_indicators`).
     """
     from spharm_mech.analysis.plots import figure_anisotropy_map, figure_flow
 
     log = _log(log)
-    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
+    reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     flow, mesh = flow_on_triangulation(reference, deformed, level, dt)
@@ -93,7 +127,7 @@ def predict_fields(
     indicators = flow_indicators(reference, deformed, dt)
     _json(
         out / "indicators.json",
-        {"reference": str(reference_path), "deformed": str(deformed_path), **indicators},
+        {**ref_info, "deformed": str(deformed_path), **indicators},
     )
     figure_flow(out / "flow.png", flow.position, [("simulation", flow.tangential_velocity)])
     figure_anisotropy_map(
@@ -137,18 +171,22 @@ def compare_tracks(
     n_boot: int = 200,
     seed: int = 0,
     figures: bool = True,
+    mirror: bool | None = None,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
-    """Compare a simulated step with tracked cells; returns the tidy metrics table."""
+    """Compare a simulated step with tracked cells; returns the tidy metrics table.
+
+    ``mirror`` as in :func:`predict_fields`.
+    """
     from spharm_mech.analysis import plots
 
     log = _log(log)
-    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
     regs = _regions(regions)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
         tracks = read_tracks(tracks_path, log=log)
         observed = track_displacements(
             tracks,
@@ -185,7 +223,7 @@ def compare_tracks(
     result.points.to_csv(out / "points.csv", index=False)
     report = {
         "source": "synthetic" if observed.synthetic else "observed",
-        "reference": str(reference_path),
+        **ref_info,
         "deformed": str(deformed_path),
         "tracks": str(tracks_path),
         "t0": t0,
@@ -248,17 +286,21 @@ def compare_cells(
     max_distance: float = DEFAULT_MAX_DISTANCE,
     n_boot: int = 200,
     seed: int = 0,
+    mirror: bool | None = None,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
-    """Compare simulated a-p anisotropy with segmented cells; returns the tidy metrics table."""
+    """Compare simulated a-p anisotropy with segmented cells; returns the tidy metrics table.
+
+    ``mirror`` as in :func:`predict_fields`.
+    """
     from spharm_mech.analysis.plots import figure_anisotropy
 
     log = _log(log)
-    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
         table, tensors = read_cells(cells_path)
         transform = read_transform(transform_path) if transform_path else None
         cells = map_cells(
@@ -277,6 +319,8 @@ def compare_cells(
         out / "report.json",
         {
             "source": "synthetic" if cells.synthetic else "observed",
+            **ref_info,
+            "deformed": str(deformed_path),
             "cells": str(cells_path),
             **cells.report,
             "warnings": [str(w.message) for w in caught],
@@ -296,11 +340,14 @@ def make_synthetic(
     noise: float = 0.5,
     cell_noise: float = 0.05,
     seed: int = 0,
+    mirror: bool | None = None,
 ) -> dict:
     """Synthetic tracks (plain + TrackMate CSV) and cells from a *known* deformed shape.
 
     ``truth_path`` must be a different run from the one the data will be compared
     with (another resolution or parameter set); the tables say ``source = synthetic``.
+    The tracks start on the shape the truth's simulation started from (``mirror`` as
+    in :func:`predict_fields`).
     """
     from spharm_mech.analysis.synthetic import (
         synthetic_cells,
@@ -308,7 +355,7 @@ def make_synthetic(
         write_trackmate_csv,
     )
 
-    reference, truth = read_shp3(reference_path), read_shp3(truth_path)
+    reference, truth, ref_info = _read_pair(reference_path, truth_path, mirror, _log(None))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tracks = synthetic_tracks(reference, truth, n_tracks, noise=noise, seed=seed)
@@ -318,7 +365,7 @@ def make_synthetic(
     cells.to_csv(out / "cells.csv", index=False)
     info = {
         "source": "synthetic",
-        "reference": str(reference_path),
+        **ref_info,
         "truth": str(truth_path),
         "n_tracks": n_tracks,
         "n_cells": n_cells,

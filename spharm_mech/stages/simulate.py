@@ -3,7 +3,9 @@
 Output folder layout::
 
     OUTDIR/activity.shp3             the shape with its activity map(s) as fields
-    OUTDIR/stepNN_gammaG/shape.shp3  each γ step's shape (+ .json sidecar)
+    OUTDIR/stepNN_gammaG/shape.shp3  each γ step's shape (+ .json sidecar, whose
+                                     ``simulation.mirror`` says whether the run started
+                                     from the sagittal mirror projection of activity.shp3)
     OUTDIR/stepNN_gammaG/summary.json
     OUTDIR/summary.json              all steps, written last (its presence = complete)
 
@@ -52,10 +54,15 @@ def simulate_shape(
     with_maps = shape.with_fields({name: r.coeffs for name, r in maps.items()})
     with_maps.metadata["activity"] = {name: r.summary() for name, r in maps.items()}
     write_shp3(with_maps, out / "activity.shp3")
+    # every step records what it deforms: with mirror on, the sagittal mirror projection
+    # of activity.shp3 (spharm_mech.analysis.reference reads this)
+    step_base = with_maps.copy(
+        metadata={**with_maps.metadata, "simulation": {"mirror": bool(config.mirror)}}
+    )
     steps: list[dict] = []
 
     def on_step(report):
-        step_dir = write_step(report, with_maps, out, len(steps))
+        step_dir = write_step(report, step_base, out, len(steps))
         steps.append({**report.summary(), "folder": step_dir.name, "violations": report.violations})
 
     status, error = "ok", None
@@ -68,6 +75,7 @@ def simulate_shape(
         "error": error,
         "shape": str(shape_path),
         "config": str(config_path) if config_path else None,
+        "mirror": bool(config.mirror),
         "events": [e.to_dict() for e in events],
         "steps": steps,
     }
