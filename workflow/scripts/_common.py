@@ -1,4 +1,5 @@
-"""Plumbing shared by the workflow scripts: threads, logs, and one entry for both faces.
+"""Plumbing shared by the workflow scripts: threads, logs, one entry for both faces,
+and the whole of the comparison scripts (:func:`comparison_script`).
 
 Every script in this folder runs two ways:
 
@@ -96,36 +97,15 @@ def run_script(
         from_args(args, log)
 
 
-@contextlib.contextmanager
-def started_from(reference: str, mirror: bool, out_dir: str):
-    """The undeformed shape a simulation really started from, as a file path.
+def mirror_param(params: dict) -> bool | None:
+    """The ``mirror`` parameter: whether the run imposed sagittal mirror symmetry.
 
-    With ``mirror`` the simulation starts from the sagittal mirror projection of the
-    scenario's ``activity.shp3`` (spharm_mech.mechanics.simulate), so displacements
-    must be taken from that projection: it is written next to the outputs for the
-    duration of the call, and the JSON outputs name the original file (with
-    ``"reference_mirrored": true``).
+    Passed to the analysis stages, which then take displacements from the mirror
+    projection of the reference (:func:`spharm_mech.analysis.reference.simulation_reference`);
+    ``None`` (key absent, by hand) lets them read it from the step's sidecar.
     """
-    if not mirror:
-        yield reference
-        return
-    from spharm_mech.io.shp3 import read_shp3, write_shp3
-    from spharm_mech.surface.align import symmetrize
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / ".reference_mirrored.shp3"
-    write_shp3(symmetrize(read_shp3(reference)), tmp, sidecar=False)
-    try:
-        yield str(tmp)
-    finally:
-        tmp.unlink(missing_ok=True)
-        for path in out.glob("*.json"):
-            data = json.loads(path.read_text())
-            if isinstance(data, dict) and data.get("reference") == str(tmp):
-                data["reference"] = str(reference)
-                data["reference_mirrored"] = True
-                path.write_text(json.dumps(data, indent=2) + "\n")
+    value = params.get("mirror")
+    return None if value is None else bool(value)
 
 
 @contextlib.contextmanager
@@ -155,3 +135,94 @@ def alignment_transform(sidecar: str | None, out_dir: str, canonical: bool = Fal
         yield str(tmp)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+#: The optional ``--params`` keys every comparison script understands.
+COMPARISON_PARAMS_HELP = (
+    "mirror (true/false: the simulation imposed sagittal mirror symmetry; default: as the "
+    "step's sidecar says), transform (a rigid transform JSON for the observations), sidecar "
+    "(a shape's .shp3.json: the alignment that put its points in the canonical frame) or "
+    "canonical (true: the observations are in the canonical frame already)"
+)
+
+
+def comparison_script(
+    description: str | None,
+    namespace: dict,
+    *,
+    stage: str,
+    observations: tuple[str, str],
+    example: str,
+    keys: tuple[str, ...],
+    extra: Callable[[dict], dict] | None = None,
+    snakemake_extra: Callable[[object], dict] | None = None,
+) -> None:
+    """A script comparing a simulated step with observations, run by hand or by Snakemake.
+
+    Parameters
+    ----------
+    description, namespace
+        The script's ``__doc__`` and ``globals()``.
+    stage : str
+        Name of the comparison in :mod:`spharm_mech.stages.analysis`, called as
+        ``stage(reference, deformed, observations, out_dir, transform_path=...,
+        mirror=..., **params[keys], **extra(params), log=...)``; it returns the
+        metrics table, which is logged.
+    observations : (str, str)
+        Name of the observations input (argument and Snakemake ``input``) and its help.
+    example : str
+        A ``--params`` example for the help.
+    keys : tuple of str
+        Parameters passed through as keyword arguments when present.
+    extra : callable, optional
+        Further keyword arguments from the parameters.
+    snakemake_extra : callable, optional
+        Further parameters from the Snakemake object (besides ``params.compare``,
+        ``mirror``, ``canonical`` and the optional ``sidecar`` input).
+    """
+    name, help_text = observations
+
+    def run(reference: str, deformed: str, observed: str, out_dir: str, params: dict, log):
+        from spharm_mech.stages import analysis
+
+        compare = getattr(analysis, stage)
+        canonical = bool(params.get("canonical", False))
+        with alignment_transform(params.get("sidecar"), out_dir, canonical) as transform:
+            table = compare(
+                reference,
+                deformed,
+                observed,
+                out_dir,
+                transform_path=params.get("transform") or transform,
+                mirror=mirror_param(params),
+                **{k: params[k] for k in keys if k in params},
+                **(extra(params) if extra else {}),
+                log=log,
+            )
+        log(table.to_string())
+
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
+        p.add_argument("deformed", help="a gamma step's shape.shp3")
+        p.add_argument(name, help=help_text)
+        p.add_argument("-o", "--output", required=True, help="output folder")
+        p.add_argument(
+            "--params",
+            help=f"JSON object or file, e.g. {example}; optional keys: {COMPARISON_PARAMS_HELP}",
+        )
+
+    def from_args(a: argparse.Namespace, log) -> None:
+        run(a.reference, a.deformed, getattr(a, name), a.output, load_params(a.params), log)
+
+    def from_snakemake(s, log) -> None:
+        params = {
+            **s.params.compare,
+            "mirror": s.params.mirror,
+            "sidecar": getattr(s.input, "sidecar", None),
+            "canonical": s.params.canonical,
+            **(snakemake_extra(s) if snakemake_extra else {}),
+        }
+        out_dir = str(Path(s.output.metrics).parent)
+        run(s.input.reference, s.input.deformed, getattr(s.input, name), out_dir, params, log)
+
+    run_script(description, add_arguments, from_args, from_snakemake, namespace)

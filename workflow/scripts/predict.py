@@ -5,28 +5,33 @@ Writes fields.csv, indicators.json, flow.png and anisotropy.png into the output 
 
 from pathlib import Path
 
-from _common import load_params, run_script, started_from
+from _common import load_params, mirror_param, run_script
 
 
 def run(reference: str, deformed: str, out_dir: str, params: dict, log=print) -> None:
     from spharm_mech.stages.analysis import predict_fields
 
-    with started_from(reference, bool(params.get("mirror", False)), out_dir) as ref:
-        predict_fields(
-            ref,
-            deformed,
-            out_dir,
-            dt=float(params.get("dt", 10.0)),
-            level=int(params.get("level", 5)),
-            log=log,
-        )
+    predict_fields(
+        reference,
+        deformed,
+        out_dir,
+        dt=float(params.get("dt", 10.0)),
+        level=int(params.get("level", 5)),
+        mirror=mirror_param(params),
+        log=log,
+    )
 
 
 def _args(p):
     p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
     p.add_argument("deformed", help="a gamma step's shape.shp3")
     p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument("--params", help='JSON object or file, e.g. {"dt": 10, "level": 5}')
+    p.add_argument(
+        "--params",
+        help='JSON object or file, e.g. {"dt": 10, "level": 5}; optional key: mirror '
+        "(true/false: the simulation imposed sagittal mirror symmetry; default: as the "
+        "step's sidecar says)",
+    )
 
 
 run_script(

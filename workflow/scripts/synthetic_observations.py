@@ -6,7 +6,7 @@ every output says source = synthetic.
 
 from pathlib import Path
 
-from _common import load_params, run_script, started_from
+from _common import load_params, mirror_param, run_script
 
 KEYS = ("n_tracks", "n_cells", "noise", "cell_noise", "seed")
 
@@ -15,8 +15,7 @@ def run(reference: str, truth: str, out_dir: str, params: dict, log=print) -> No
     from spharm_mech.stages.analysis import make_synthetic
 
     kwargs = {k: params[k] for k in KEYS if k in params}
-    with started_from(reference, bool(params.get("mirror", False)), out_dir) as ref:
-        info = make_synthetic(ref, truth, out_dir, **kwargs)
+    info = make_synthetic(reference, truth, out_dir, mirror=mirror_param(params), **kwargs)
     log(f"synthetic observations from {truth}: {info}")
 
 
