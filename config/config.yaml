@@ -101,7 +101,7 @@ simulation:
   membrane_tolerance: 0.01 # accepted membrane penetration, um
   legacy_stiffness: false  # true: the original code's stiffness handling (comparison only)
   solver:
-    algorithm: LD_LBFGS    # local method inside NLopt's augmented Lagrangian
+    algorithm: LD_LBFGS    # gradient-based default; LN_SBPLX = SubPlex (the original's)
     ftol_rel: 1.0e-10      # relative energy change to stop
     xtol_rel: 1.0e-9       # relative coefficient change to stop
     volume_tolerance: 1.0e-8  # |dV|/V allowed inside the optimiser

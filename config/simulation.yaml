@@ -13,7 +13,7 @@ mirror: true               # sagittal mirror symmetry (about 40 % fewer unknowns
 lmax_fit: null             # highest free degree (null = the shape's Lmax)
 legacy_stiffness: false    # true = the original code's stiffness handling (for comparison only)
 solver:
-  algorithm: LD_LBFGS      # inside NLopt's augmented Lagrangian; LN_SBPLX = SubPlex (original)
+  algorithm: LD_LBFGS      # gradient-based (default); LN_SBPLX = SubPlex (the original), same objective
   ftol_rel: 1.0e-10
   xtol_rel: 1.0e-9
   max_evaluations: 50000
