@@ -7,9 +7,10 @@ limited-memory quasi-Newton does. The constraints:
 * enclosed volume: exact by construction, every iterate is scaled about c₀₀ to the target
   volume (:meth:`ShellEnergy.at_volume`); with a second equality (the vesicle's area) both
   go to an augmented Lagrangian (``LD_AUGLAG``) instead;
-* vitelline membrane: a quadratic penalty on the penetration ``∮ relu(d + margin)² dA / A``
-  (d the signed distance outside the membrane on a grid twice as fine as the energy's),
-  stiffened by continuation until every grid point lies at least half the margin inside.
+* vitelline membrane: a quadratic penalty on the penetration ``∮ relu(d + 2 m)² dA / A``
+  (d the signed distance outside the membrane on a grid twice as fine as the energy's,
+  m = :data:`MEMBRANE_MARGIN`), stiffened by continuation until every grid point lies at
+  least m inside.
 
 ``LN_SBPLX`` (SubPlex, the original's choice, no gradient) is selectable on the same
 objective for comparison.
@@ -286,7 +287,12 @@ def minimise(
     def membrane_term(x, coeffs, z, lam, want_gradient):
         """Penalty weight × membrane penetration of the shell ``coeffs`` (the scaled ``z``)."""
         value, g, max_distance = _membrane_penalty(
-            tracker, membrane_grid, coeffs, reference_positions, ref_area, margin=MEMBRANE_MARGIN
+            tracker,
+            membrane_grid,
+            coeffs,
+            reference_positions,
+            ref_area,
+            margin=2.0 * MEMBRANE_MARGIN,
         )
         state["max_distance"] = max_distance
         weight = state["penalty_weight"]
@@ -352,8 +358,8 @@ def minimise(
     if settings.precondition and not derivative_free:
         scale = degree_scaling(energy, free, start)
     eq_scale = 1e3 * np.sqrt(f0 / 5.0)
-    # membrane: a quadratic penalty on the penetration beyond the margin, stiffened until every
-    # grid point sits at least half the margin inside (penalty continuation). The aggregated
+    # membrane: a quadratic penalty on the penetration beyond twice the margin, stiffened until
+    # every grid point sits at least the margin inside (penalty continuation). The aggregated
     # penetration as an augmented-Lagrangian inequality had a vanishing gradient on its own
     # boundary, and the line searches stalled whenever a large area touched the membrane.
     state["penalty_weight"] = PENALTY_START * f0 / MEMBRANE_MARGIN**2
@@ -414,7 +420,7 @@ def minimise(
             state["best"], state["best_x"], state["f_trace"] = np.inf, None, []
             log(
                 f"{label} membrane: a grid point {state['max_distance']:+.3f} um from the "
-                f"membrane (allowed {-0.5 * MEMBRANE_MARGIN:+.3f}); penalty x{PENALTY_GROWTH:g}"
+                f"membrane (allowed {-MEMBRANE_MARGIN:+.3f}); penalty x{PENALTY_GROWTH:g}"
             )
         x, code = _optimise_with_restarts(
             outer, nlopt, x, scale, state, settings, t0, attempts, label, log
@@ -422,7 +428,7 @@ def minimise(
         if membrane is None or code not in (1, 3, 4):
             break
         objective(x / scale, np.empty(0))  # the penetration at the accepted point
-        if state["max_distance"] <= -0.5 * MEMBRANE_MARGIN:
+        if state["max_distance"] <= -MEMBRANE_MARGIN:
             break
         if not _budget_left(state, settings, t0):
             code = 6
