@@ -252,6 +252,7 @@ def _cmd_symmetry(args: argparse.Namespace) -> int:
         perturbation=args.perturbation,
         symmetric_activity=not args.asymmetric_activity,
         seed=args.seed,
+        log=lambda line: print(line, file=sys.stderr, flush=True),
     )
     print(f"symmetry study: {args.output}")
     return 0

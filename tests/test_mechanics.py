@@ -206,8 +206,8 @@ def test_membrane_penetration_of_a_grown_sphere():
     assert outside == pytest.approx(gap, abs=0.05)  # facet sagitta of the level-5 membrane
 
 
-def test_membrane_tracker_matches_the_analytic_sphere_distance():
-    """Cached plane distances equal |p| − (r + gap) up to the facets' sagitta, and re-use facets."""
+def test_smooth_membrane_distance_matches_the_analytic_sphere():
+    """Facet-plane distances (the optimiser's) equal |p| − (r + gap) up to the facets' sagitta."""
     r, gap = 50.0, 5.0
     sphere = np.zeros((4, 3))
     sphere[coefficient_index(1, 1), 0] = sphere[coefficient_index(1, -1), 1] = r / np.sqrt(3)
@@ -218,18 +218,14 @@ def test_membrane_tracker_matches_the_analytic_sphere_distance():
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     radius = r + gap + rng.uniform(-1.0, 1.0, size=4000)
     points = direction * radius[:, None]
-    tracker = membrane.tracker(4000)
-    slots = np.arange(4000)
-    dist, normal = tracker.signed_distance(points, slots)
+    dist, normal = membrane.signed_distance(points, smooth=True)
     # an inscribed level-5 icosphere of radius 55 µm: facets up to ~0.03 µm inside the sphere
     sagitta = 0.03
     assert np.all(dist >= radius - (r + gap) - 1e-9)
     assert np.all(dist <= radius - (r + gap) + sagitta)
     assert np.all(np.einsum("ij,ij->i", normal, direction) > 0.999)  # outward facet normals
-    assert tracker.queries == 4000
-    # a small move keeps most facets: only the points that left their facet are re-queried
-    moved = points + rng.normal(scale=0.01, size=points.shape)
-    dist2, _ = tracker.signed_distance(moved, slots)
-    assert tracker.queries < 4000 + 400
-    exact, _ = membrane.signed_distance(moved)  # open3d's Euclidean distance, float32 points
-    assert np.max(np.abs(dist2 - exact)) < 1e-3
+    exact, _ = membrane.signed_distance(points)  # open3d's Euclidean distance
+    assert np.max(np.abs(dist - exact)) < 1e-3
+    # deterministic: the same points give the same distances
+    again, _ = membrane.signed_distance(points, smooth=True)
+    assert np.array_equal(dist, again)

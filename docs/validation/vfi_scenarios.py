@@ -16,11 +16,14 @@ import sys
 from pathlib import Path
 
 from spharm_mech.activity import activity_map, mesoderm_event, ventral_furrow_event
+from spharm_mech.analysis.flow import DEFAULT_DT
+from spharm_mech.analysis.indicators import flow_indicators
 from spharm_mech.io.shp3 import read_shp3
 from spharm_mech.mechanics.report import plot_cross_sections, ventral_midline_depth
 from spharm_mech.mechanics.simulate import SimulationConfig, simulate, write_step
 from spharm_mech.mechanics.solve import SolverSettings
 from spharm_mech.surface.align import canonical_alignment, symmetrize
+from spharm_mech.surface.shape import SHShape
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
 
@@ -52,9 +55,16 @@ def main(scenario: str, model: str, gammas: str, out: str, lmax: int = 36) -> No
     deformed = {}
     for report, step_dir in steps:
         depth = ventral_midline_depth(reference, report.coeffs)
+        flow = flow_indicators(reference, SHShape(report.coeffs), DEFAULT_DT)
         print(
             f"{step_dir.name}: {report.summary()['termination']}, ventral midline max inward "
-            f"{depth['max_inward']:.2f} um, median normal {depth['median_normal']:.2f} um"
+            f"{depth['max_inward']:.2f} um, median normal {depth['median_normal']:.2f} um; "
+            f"posterior cap {flow['posterior_direction']} ({flow['posterior_vz']:+.3f} um/min, "
+            f"{flow['posterior_dorsal_fraction']:.0%} dorsal), lateral->furrow "
+            f"{flow['lateral_ventral_flow']:+.3f} um/min ({flow['lateral_ventral_fraction']:.0%}), "
+            f"ventral a-p elongation {flow['ventral_ap_elongation']:.3f} "
+            f"(max/min {flow['ventral_ap_ratio']:.3f}, {flow['ventral_elongated_fraction']:.0%} "
+            f"elongated along a-p)"
         )
         deformed[f"gamma {report.gamma:g}"] = report.coeffs
     if deformed:

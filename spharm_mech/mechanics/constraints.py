@@ -42,20 +42,8 @@ class VitellineMembrane:
             o3d.core.Tensor(self.faces.astype(np.uint32)),
         )
         v = self.verts[self.faces]
-        e1, e2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
-        n = np.cross(e1, e2)
+        n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
         self._face_normals = n / np.linalg.norm(n, axis=1, keepdims=True)
-        # in-plane dual vectors: barycentrics of the projection of p are (p − v0)·dual
-        g11, g12, g22 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
-        det = (g11 * g22 - g12 * g12)[:, None]
-        self._duals = (
-            (g22[:, None] * e1 - g12[:, None] * e2) / det,
-            (g11[:, None] * e2 - g12[:, None] * e1) / det,
-        )
-
-    def tracker(self, n_points: int) -> MembraneTracker:
-        """A closest-facet cache for a fixed set of ``n_points`` query slots (see the class)."""
-        return MembraneTracker(self, n_points)
 
     def signed_distance(
         self, points: NDArray[np.float64], *, smooth: bool = False
@@ -88,63 +76,6 @@ class VitellineMembrane:
             return np.einsum("ij,ij->i", to_plane, normal), normal
         offset = points - closest["points"].numpy().astype(float)
         distance = np.linalg.norm(offset, axis=1) * np.sign(np.einsum("ij,ij->i", offset, normal))
-        return distance, normal
-
-
-class MembraneTracker:
-    """Smooth signed distances to the membrane for points that move a little per call.
-
-    Remembers the closest facet of every query slot (e.g. the grid points of the optimiser's
-    penalty) and keeps it while the point projects inside that facet, so the BVH query of
-    open3d runs only for points that left their facet: near contact the optimiser moves the
-    shell by fractions of a µm per evaluation, and querying ~10⁵ points every time was
-    ~0.3 s per evaluation. Distances are to the facet plane in float64 (``smooth=True`` of
-    :meth:`VitellineMembrane.signed_distance`).
-
-    Parameters
-    ----------
-    membrane : VitellineMembrane
-    n_points : int
-        Number of query slots.
-    """
-
-    #: Barycentric slack: a point projecting this far outside its facet keeps it.
-    SLACK = 1e-9
-
-    def __init__(self, membrane: VitellineMembrane, n_points: int) -> None:
-        self.membrane = membrane
-        self.facet = np.full(n_points, -1, dtype=np.int64)
-        self.queries = 0  # points sent to open3d, for diagnostics
-
-    def signed_distance(
-        self, points: NDArray[np.float64], slots: NDArray[np.int64]
-    ) -> tuple[NDArray, NDArray]:
-        """Signed plane distance (µm, > 0 outside) and facet normal of ``points`` (N, 3).
-
-        ``slots`` (N,) are the points' slot indices.
-        """
-        m = self.membrane
-        points = np.asarray(points, dtype=float)
-        facet = self.facet[slots]
-        known = facet >= 0
-        stale = ~known
-        if known.any():
-            f = facet[known]
-            w = points[known] - m.verts[m.faces[f, 0]]
-            u = np.einsum("ij,ij->i", w, m._duals[0][f])
-            v = np.einsum("ij,ij->i", w, m._duals[1][f])
-            outside = (u < -self.SLACK) | (v < -self.SLACK) | (u + v > 1.0 + self.SLACK)
-            stale[np.flatnonzero(known)[outside]] = True
-        if stale.any():
-            import open3d as o3d
-
-            query = o3d.core.Tensor(np.ascontiguousarray(points[stale], dtype=np.float32))
-            found = m._scene.compute_closest_points(query)["primitive_ids"].numpy()
-            facet[stale] = found
-            self.facet[slots[stale]] = found
-            self.queries += int(stale.sum())
-        normal = m._face_normals[facet]
-        distance = np.einsum("ij,ij->i", points - m.verts[m.faces[facet, 0]], normal)
         return distance, normal
 
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from spharm_mech.mechanics.constraints import MembraneTracker, VitellineMembrane
+from spharm_mech.mechanics.constraints import VitellineMembrane
 from spharm_mech.mechanics.energy import ShellEnergy, area, dot3, volume
 from spharm_mech.sh.basis import degree_order
 from spharm_mech.sh.transform import SHGrid
@@ -184,7 +184,7 @@ class StepResult:
 
 
 def _membrane_penalty(
-    membrane: MembraneTracker, grid, coeffs, reference_positions, ref_area: float, margin: float
+    membrane: VitellineMembrane, grid, coeffs, reference_positions, ref_area: float, margin: float
 ):
     """Aggregated penetration ``Σ w relu(d + margin)² / A`` (µm²) and its gradient.
 
@@ -207,10 +207,11 @@ def _membrane_penalty(
     """
     pos = grid.synthesize_stack(coeffs, ("value",))[0]  # (3, nθ, nφ)
     step = pos - reference_positions
-    moved = dot3(step, step) > (membrane.membrane.gap - 2.0 * margin) ** 2
+    moved = dot3(step, step) > (membrane.gap - 2.0 * margin) ** 2
     if not moved.any():
         return 0.0, None, -np.inf
-    dist, n = membrane.signed_distance(pos[:, moved].T, np.flatnonzero(moved))
+    # the facet-plane distance: smooth within a facet and a deterministic function of the shell
+    dist, n = membrane.signed_distance(pos[:, moved].T, smooth=True)
     excess = np.maximum(dist + margin, 0.0)
     max_distance = float(dist.max())
     if not excess.any():
@@ -268,7 +269,6 @@ def minimise(
     # its points cannot bulge past the 0.01 µm tolerance of the final triangulated check
     membrane_grid = SHGrid(grid.lmax, oversampling=2.0 * grid.oversampling)
     reference_positions = membrane_grid.synthesize_stack(energy.reference_coeffs, ("value",))[0]
-    tracker = membrane.tracker(membrane_grid.n_theta * membrane_grid.n_phi) if membrane else None
     derivative_free = settings.algorithm.startswith("LN_")
     # exact volume by construction (scaling about c₀₀) unless another equality is present
     by_scaling = settings.volume_by_scaling and target_area is None
@@ -287,7 +287,7 @@ def minimise(
     def membrane_term(x, coeffs, z, lam, want_gradient):
         """Penalty weight × membrane penetration of the shell ``coeffs`` (the scaled ``z``)."""
         value, g, max_distance = _membrane_penalty(
-            tracker,
+            membrane,
             membrane_grid,
             coeffs,
             reference_positions,
@@ -509,6 +509,7 @@ def _optimise_with_restarts(outer, nlopt, x, scale, state, settings, t0, attempt
                 attempts[-1] += f"within {spread:.1e})"
                 code = 3
                 break
+            attempts[-1] += f" (last {STALL_WINDOW} values within {spread:.1e} of the best)"
         if not _budget_left(state, settings, t0):
             break
         log(
