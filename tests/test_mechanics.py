@@ -229,3 +229,27 @@ def test_smooth_membrane_distance_matches_the_analytic_sphere():
     # deterministic: the same points give the same distances
     again, _ = membrane.signed_distance(points, smooth=True)
     assert np.array_equal(dist, again)
+
+
+def test_mirrored_membrane_penalty_equals_the_full_grid_one(egg):
+    """Half the grid with doubled weights gives the full penalty and its gradient (mirror on)."""
+    from spharm_mech.mechanics.solve import _membrane_penalty, membrane_weights
+    from spharm_mech.sh.transform import SHGrid
+
+    free = FreeCoefficients(egg, mirror=True)
+    reference = free.base  # the mirror-symmetric egg
+    membrane = VitellineMembrane(SHShape(reference), 5.0, level=5)
+    grid = SHGrid(8, oversampling=6.0)
+    ref_pos = grid.synthesize_stack(reference, ("value",))[0]
+    rng = np.random.default_rng(5)
+    bulge = free.full(free.free(reference) + rng.normal(scale=2.0, size=free.size))
+    bulge[1:] *= 1.04  # pushed partly through the membrane
+    full_value, full_grad, _ = _membrane_penalty(membrane, grid, bulge, ref_pos, 1e5, 0.1)
+    half_value, half_grad, _ = _membrane_penalty(
+        membrane, grid, bulge, ref_pos, 1e5, 0.1, weights=membrane_weights(grid, True)
+    )
+    assert full_value > 0
+    # equal up to the membrane mesh's own (facet-level) asymmetry
+    assert half_value == pytest.approx(full_value, rel=1e-4)
+    g_full, g_half = free.restrict(full_grad), free.restrict(half_grad)
+    assert np.linalg.norm(g_half - g_full) < 5e-3 * np.linalg.norm(g_full)

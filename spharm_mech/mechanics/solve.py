@@ -104,6 +104,7 @@ class FreeCoefficients:
             mask &= keep
             self.base = np.where(keep, self.base, 0.0)  # a mirror-symmetric start
         self.mask = mask
+        self.mirror = mirror
 
     @property
     def size(self) -> int:
@@ -184,7 +185,13 @@ class StepResult:
 
 
 def _membrane_penalty(
-    membrane: VitellineMembrane, grid, coeffs, reference_positions, ref_area: float, margin: float
+    membrane: VitellineMembrane,
+    grid,
+    coeffs,
+    reference_positions,
+    ref_area: float,
+    margin: float,
+    weights: NDArray[np.float64] | None = None,
 ):
     """Aggregated penetration ``Σ w relu(d + margin)² / A`` (µm²) and its gradient.
 
@@ -196,6 +203,9 @@ def _membrane_penalty(
     ----------
     reference_positions : (3, nθ, nφ) float
         Undeformed positions on ``grid`` (component-major, as :meth:`SHGrid.synthesize_stack`).
+    weights : (nθ, nφ) float, optional
+        Quadrature weights of the penalty (default ``grid.solid_angle_weights``); points with
+        weight 0 are not queried (see :func:`membrane_weights`).
 
     Returns
     -------
@@ -207,7 +217,8 @@ def _membrane_penalty(
     """
     pos = grid.synthesize_stack(coeffs, ("value",))[0]  # (3, nθ, nφ)
     step = pos - reference_positions
-    moved = dot3(step, step) > (membrane.gap - 2.0 * margin) ** 2
+    weights = grid.solid_angle_weights if weights is None else weights
+    moved = (dot3(step, step) > (membrane.gap - 2.0 * margin) ** 2) & (weights > 0)
     if not moved.any():
         return 0.0, None, -np.inf
     # the facet-plane distance: smooth within a facet and a deterministic function of the shell
@@ -216,11 +227,26 @@ def _membrane_penalty(
     max_distance = float(dist.max())
     if not excess.any():
         return 0.0, None, max_distance
-    w = grid.solid_angle_weights[moved]  # parameter-area weights: smooth, shape independent
+    w = weights[moved]  # parameter-area weights: smooth, shape independent
     value = float(np.sum(w * excess**2) / ref_area)
     grad_grid = np.zeros((1, *pos.shape))
     grad_grid[0][:, moved] = (2.0 * w * excess / ref_area) * n.T
     return value, grid.synthesize_adjoint_stack(grad_grid, ("value",)), max_distance
+
+
+def membrane_weights(grid: SHGrid, mirror: bool) -> NDArray[np.float64]:
+    """Quadrature weights of the membrane penalty on ``grid`` (nθ, nφ).
+
+    For a mirror-symmetric shell (y → −y ⇔ φ → −φ) only the half φ ∈ [0, π] is queried,
+    with doubled weights off the mirror plane: the same penalty for half the closest-point
+    queries, which dominate the cost when much of the shell touches the membrane.
+    """
+    weights = np.array(grid.solid_angle_weights)
+    if mirror and grid.n_phi % 2 == 0:
+        half = grid.n_phi // 2
+        weights[:, 1:half] *= 2.0
+        weights[:, half + 1 :] = 0.0
+    return weights
 
 
 def minimise(
@@ -269,6 +295,7 @@ def minimise(
     # its points cannot bulge past the 0.01 µm tolerance of the final triangulated check
     membrane_grid = SHGrid(grid.lmax, oversampling=2.0 * grid.oversampling)
     reference_positions = membrane_grid.synthesize_stack(energy.reference_coeffs, ("value",))[0]
+    penalty_weights = membrane_weights(membrane_grid, getattr(free, "mirror", False))
     derivative_free = settings.algorithm.startswith("LN_")
     # exact volume by construction (scaling about c₀₀) unless another equality is present
     by_scaling = settings.volume_by_scaling and target_area is None
@@ -293,6 +320,7 @@ def minimise(
             reference_positions,
             ref_area,
             margin=2.0 * MEMBRANE_MARGIN,
+            weights=penalty_weights,
         )
         state["max_distance"] = max_distance
         weight = state["penalty_weight"]
