@@ -92,6 +92,32 @@ def test_plain_csv_and_missing_columns(tmp_path):
         read_tracks(garbage)
 
 
+def test_typed_and_text_reading_of_tracks_agree(tmp_path, monkeypatch):
+    """Clean files are read as numbers by pandas' C reader; a file it cannot take
+    (here a comment line above the header, a value that is not a number) goes
+    through the text path, with the same table or the same one-line error."""
+    from spharm_mech.analysis import observations
+
+    clean, commented = tmp_path / "clean.csv", tmp_path / "commented.csv"
+    clean.write_text(TRACKMATE)
+    commented.write_text("# exported by hand\n" + TRACKMATE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ObservationWarning)
+        slow = read_tracks(commented)
+        with monkeypatch.context() as m:
+            m.setattr(observations, "_read_tracks_text", None)  # must not be needed
+            fast = read_tracks(clean)
+    pd.testing.assert_frame_equal(fast, slow)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("track_id,t,x,y,z\n0,0,1,2,3\n0,1,abc,2,3\n0,2,1,2,x3\n")
+    with pytest.raises(InputError, match=r"2 rows with non-numeric coordinates .*lines \[3, 4\]"):
+        read_tracks(bad)
+    top = tmp_path / "top.csv"  # a plain file has no label rows: its first row is line 2
+    top.write_text("track_id,t,x,y,z\nq,0,abc,2,3\n0,1,1,2,3\n")
+    with pytest.raises(InputError, match=r"lines \[2\]"):
+        read_tracks(top)
+
+
 def test_missing_time_point_and_no_usable_tracks(tmp_path):
     df = pd.DataFrame(
         {"track_id": [0, 0, 1, 1], "t": [0, 10, 0, 5], "x": [0, 1, 2, 3], "y": 0.0, "z": 0.0}

@@ -58,24 +58,16 @@ def _warn(message: str, log: Callable[[str], None] | None) -> None:
 
 
 # -- reading ---------------------------------------------------------------------------
-def read_tracks(path: PathLike, *, log: Callable[[str], None] | None = None) -> pd.DataFrame:
-    """Read a TrackMate spots CSV or a plain ``track_id,t,x,y,z`` CSV.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``track_id`` (int), ``t`` (float; TrackMate: ``POSITION_T``),
-        ``frame`` (int, TrackMate with ``FRAME`` only, else absent), ``x, y, z``
-        (float, file units), and ``source`` (``"synthetic"`` or ``"observed"``).
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such tracks file")
+def _read_text_csv(path: Path, **kwargs) -> pd.DataFrame:
+    """``path`` as a table of strings (nothing converted), or a one-line InputError."""
     try:
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False, comment="#")
+        return pd.read_csv(path, dtype=str, keep_default_na=False, comment="#", **kwargs)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a readable CSV ({str(exc).splitlines()[0]})") from None
-    cols = {c.strip(): c for c in raw.columns}
+
+
+def _track_columns(path: Path, cols: Mapping[str, str]) -> tuple[dict[str, str], str]:
+    """Our column name → the file's, and the format (``TrackMate`` or ``plain``)."""
     if all(c in cols for c in TRACKMATE_COLUMNS):
         if "FRAME" not in cols and "POSITION_T" not in cols:
             raise InputError(f"{path}: TrackMate spots file without FRAME or POSITION_T column")
@@ -89,28 +81,92 @@ def read_tracks(path: PathLike, *, log: Callable[[str], None] | None = None) -> 
             mapping["t"] = cols["POSITION_T"]
         if "FRAME" in cols:
             mapping["frame"] = cols["FRAME"]
-        kind = "TrackMate"
-    elif all(c in cols for c in PLAIN_COLUMNS):
-        mapping = {c: cols[c] for c in PLAIN_COLUMNS}
-        kind = "plain"
-    else:
-        raise InputError(
-            f"{path}: missing columns; need TrackMate {list(TRACKMATE_COLUMNS)} + FRAME/POSITION_T"
-            f" or plain {list(PLAIN_COLUMNS)}; found {list(cols)}"
+        return mapping, "TrackMate"
+    if all(c in cols for c in PLAIN_COLUMNS):
+        return {c: cols[c] for c in PLAIN_COLUMNS}, "plain"
+    raise InputError(
+        f"{path}: missing columns; need TrackMate {list(TRACKMATE_COLUMNS)} + FRAME/POSITION_T"
+        f" or plain {list(PLAIN_COLUMNS)}; found {list(cols)}"
+    )
+
+
+def _to_numeric(raw: pd.DataFrame, mapping: Mapping[str, str]) -> pd.DataFrame:
+    """The mapped string columns as numbers (NaN where a value is not a number)."""
+    return pd.DataFrame(
+        {k: pd.to_numeric(raw[v].str.strip(), errors="coerce") for k, v in mapping.items()}
+    )
+
+
+def _read_tracks_typed(
+    path: Path, mapping: Mapping[str, str], source: str | None, n_header: int
+) -> tuple[pd.DataFrame, pd.Series | None] | None:
+    """Fast path of :func:`read_tracks`: only the needed columns, parsed as floats by
+    pandas' C reader; None when that is not certain to read the file as the text path
+    would (a value that is not a number, comment or blank lines or quotes among the
+    lines above the data): the text path then reads it and reports the problem."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        top = [fh.readline() for _ in range(n_header + 1)]
+    if any(not line.strip() or "#" in line or '"' in line for line in top):
+        return None
+    names = list(mapping.values())
+    dtype: dict = dict.fromkeys(names, "float64")
+    if source is not None:
+        dtype[source] = str
+    try:
+        raw = pd.read_csv(
+            path,
+            usecols=[*names, *([source] if source is not None else [])],
+            dtype=dtype,
+            skiprows=range(1, n_header + 1),
+            comment="#",
+            engine="c",
         )
-    df = pd.DataFrame({k: raw[v].str.strip() for k, v in mapping.items()})
-    numeric = df.apply(pd.to_numeric, errors="coerce")
-    coords_ok = numeric[["x", "y", "z"]].notna().all(axis=1)
+    except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
+        return None
+    numeric = pd.DataFrame({k: raw[v] for k, v in mapping.items()})
+    return numeric, raw[source] if source is not None else None
+
+
+def _read_tracks_text(
+    path: Path, mapping: Mapping[str, str], source: str | None, n_header: int
+) -> tuple[pd.DataFrame, pd.Series | None]:
+    """Text path of :func:`read_tracks`: every value read as a string, then converted."""
+    raw = _read_text_csv(path).iloc[n_header:]
+    src = raw[source] if source is not None else None
+    return _to_numeric(raw, mapping), src
+
+
+def read_tracks(path: PathLike, *, log: Callable[[str], None] | None = None) -> pd.DataFrame:
+    """Read a TrackMate spots CSV or a plain ``track_id,t,x,y,z`` CSV.
+
+    Only the needed columns are read, as numbers by pandas' C reader; a file where
+    that fails (e.g. a value that is not a number) is read again as text, which finds
+    and reports the problem.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``track_id`` (int), ``t`` (float; TrackMate: ``POSITION_T``),
+        ``frame`` (int, TrackMate with ``FRAME`` only, else absent), ``x, y, z``
+        (float, file units), and ``source`` (``"synthetic"`` or ``"observed"``).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such tracks file")
+    head = _read_text_csv(path, nrows=3)
+    cols = {c.strip(): c for c in head.columns}
+    mapping, kind = _track_columns(path, cols)
+    source = cols.get("source")
     # TrackMate writes 3 rows (name, short name, unit) under the header: skip those at the top
-    bad = ~coords_ok.to_numpy()
     n_header = 0
-    while n_header < min(3, len(bad)) and bad[n_header]:
-        n_header += 1
-    if kind == "TrackMate" and n_header:
-        bad[:n_header] = False
-        numeric = numeric.iloc[n_header:]
-        coords_ok = coords_ok.iloc[n_header:]
-        df = df.iloc[n_header:]
+    if kind == "TrackMate":
+        top_bad = ~_to_numeric(head, mapping)[["x", "y", "z"]].notna().all(axis=1).to_numpy()
+        while n_header < len(top_bad) and top_bad[n_header]:
+            n_header += 1
+    numeric, src = _read_tracks_typed(path, mapping, source, n_header) or _read_tracks_text(
+        path, mapping, source, n_header
+    )
+    coords_ok = numeric[["x", "y", "z"]].notna().all(axis=1)
     if (~coords_ok).any():
         rows = np.flatnonzero(~coords_ok.to_numpy())[:5] + 2 + n_header
         raise InputError(
@@ -120,22 +176,23 @@ def read_tracks(path: PathLike, *, log: Callable[[str], None] | None = None) -> 
     no_track = numeric["track_id"].isna()
     if no_track.any():
         _warn(f"{path}: {int(no_track.sum())} spots belong to no track; ignored", log)
-    numeric = numeric[~no_track]
+        numeric = numeric[~no_track]
     time_cols = [c for c in ("t", "frame") if c in numeric]
     for c in time_cols:
         if numeric[c].isna().any():
             raise InputError(f"{path}: {int(numeric[c].isna().sum())} rows with non-numeric {c}")
-    out = pd.DataFrame({"track_id": numeric["track_id"].astype(np.int64)})
+    out = pd.DataFrame({"track_id": numeric["track_id"].to_numpy().astype(np.int64)})
     for c in time_cols:
-        out[c] = numeric[c].astype(np.int64) if c == "frame" else numeric[c].astype(float)
+        values = numeric[c].to_numpy()
+        out[c] = values.astype(np.int64) if c == "frame" else values.astype(float)
     for c in "xyz":
-        out[c] = numeric[c].astype(float)
-    src = raw.get(cols.get("source", "source"))
-    synthetic = src is not None and bool((src.str.strip().str.lower() == "synthetic").any())
+        out[c] = numeric[c].to_numpy().astype(float)
+    labels = pd.unique(src.dropna()) if src is not None else []
+    synthetic = any(str(v).strip().lower() == "synthetic" for v in labels)
     out["source"] = "synthetic" if synthetic else "observed"
     if len(out) == 0:
         raise InputError(f"{path}: no spots with a track")
-    return out.reset_index(drop=True)
+    return out
 
 
 def read_cells(path: PathLike) -> tuple[pd.DataFrame, NDArray[np.float64]]:
