@@ -29,10 +29,33 @@ def _tag(synthetic: bool) -> str:
     return "SYNTHETIC observations — " if synthetic else ""
 
 
+def _save(fig, path: PathLike, *, tight: bool = False) -> None:
+    """Save ``fig`` as PNG (130 dpi) and close it; ``tight``: after a tight layout.
+
+    ``tight_layout`` leaves a placeholder layout engine on the figure, which makes
+    ``savefig`` draw the whole figure once more before the real draw; it is removed
+    (the layout is done), which leaves the picture as it is.
+    """
+    if tight:
+        fig.tight_layout()
+        fig.set_layout_engine(None)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def _subsample(n: int, m: int, seed: int = 0) -> NDArray[np.int64]:
     if n <= m:
         return np.arange(n)
     return np.sort(np.random.default_rng(seed).choice(n, m, replace=False))
+
+
+def _in_view(positions: NDArray, vectors: NDArray, view: str) -> tuple[NDArray, int, int]:
+    """Points seen in ``view`` (with finite vectors) and the two coordinates drawn."""
+    if view == "lateral":
+        keep, i, j = positions[:, 1] >= 0, 0, 2
+    else:
+        keep, i, j = positions[:, 2] <= 0, 0, 1
+    return keep & np.isfinite(vectors).all(axis=1), i, j
 
 
 def plot_flow_map(
@@ -46,14 +69,11 @@ def plot_flow_map(
     title: str = "",
     vmax: float | None = None,
 ):
-    """Quiver of tangential velocities on one view of the embryo, coloured by speed (Fig. 3a)."""
-    if view == "lateral":
-        keep = positions[:, 1] >= 0
-        i, j = 0, 2
-    else:
-        keep = positions[:, 2] <= 0
-        i, j = 0, 1
-    keep &= np.isfinite(vectors).all(axis=1)
+    """Quiver of tangential velocities on one view of the embryo, coloured by speed (Fig. 3a).
+
+    At most ``max_arrows`` arrows: a seeded uniform subsample of the points in the view.
+    """
+    keep, i, j = _in_view(positions, vectors, view)
     p, v = positions[keep], vectors[keep]
     sel = _subsample(len(p), max_arrows)
     p, v = p[sel], v[sel]
@@ -85,8 +105,13 @@ def figure_flow(
     *,
     synthetic: bool = False,
     views: Sequence[str] = ("lateral", "ventral"),
+    max_arrows: int = 1500,
 ) -> None:
-    """Rows of flow maps (one per field) in each view, shared arrow scale and colour range."""
+    """Rows of flow maps (one per field) in each view, shared arrow scale and colour range.
+
+    Each panel draws at most ``max_arrows`` arrows (a seeded uniform subsample of the
+    points in its view); when that leaves points out, a footnote says how many.
+    """
     speeds = [np.nanmax(np.linalg.norm(v, axis=1)) for _, v in fields]
     vmax = float(np.nanmax(speeds)) or 1.0
     extent = float(np.ptp(positions[:, 0]))
@@ -95,6 +120,7 @@ def figure_flow(
         len(fields), len(views), figsize=(6 * len(views), 2.8 * len(fields)), squeeze=False
     )
     q = None
+    in_view = []
     for r, (name, vec) in enumerate(fields):
         for c, view in enumerate(views):
             q = plot_flow_map(
@@ -102,13 +128,24 @@ def figure_flow(
                 positions,
                 vec,
                 view=view,
+                max_arrows=max_arrows,
                 scale=scale,
                 vmax=vmax,
                 title=f"{_tag(synthetic and 'obs' in name.lower())}{name} ({view} view)",
             )
+            in_view.append(int(_in_view(positions, vec, view)[0].sum()))
     fig.colorbar(q, ax=axes, label="tangential speed (um/min)", shrink=0.8)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    if max(in_view) > max_arrows:
+        lo, hi = min(in_view), max(in_view)
+        fig.text(
+            0.01,
+            0.01,
+            f"arrows: a seeded uniform subsample, at most {max_arrows} per panel, of the "
+            f"{lo if lo == hi else f'{lo}-{hi}'} points in its view",
+            fontsize=7,
+            color="0.35",
+        )
+    _save(fig, path)
 
 
 def figure_regions(path: PathLike, verts: NDArray, regions: Sequence[Region]) -> None:
@@ -144,9 +181,7 @@ def figure_regions(path: PathLike, verts: NDArray, regions: Sequence[Region]) ->
     ax.set_xlabel("a-p fraction s (0 anterior)")
     ax.set_ylabel("d-v angle from ventral midline (deg)")
     ax.set_title("regions in canonical coordinates")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path, tight=True)
 
 
 def figure_speed_histograms(
@@ -173,9 +208,7 @@ def figure_speed_histograms(
         ax.set_xlabel("speed (um/min)")
     axes[0].legend(fontsize=7)
     fig.suptitle(f"{_tag(synthetic)}speed histograms", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path, tight=True)
 
 
 def figure_rose(
@@ -230,9 +263,7 @@ def figure_rose(
             ax.set_yticklabels([])
             lab = f"{'synthetic ' if synthetic and r else ''}{label}"
             ax.set_title(f"{name}\n{lab} (n={len(ang)}, mean {mean:.0f} deg)", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path, tight=True)
 
 
 def figure_anisotropy(path: PathLike, cells: pd.DataFrame, *, synthetic: bool = False) -> None:
@@ -280,9 +311,7 @@ def figure_anisotropy(path: PathLike, cells: pd.DataFrame, *, synthetic: bool = 
         ax.set_xlabel("x (anterior left)")
         fig.colorbar(sc, ax=ax, shrink=0.8)
     fig.suptitle(f"{_tag(synthetic)}a-p anisotropy of cells (>0: elongated along a-p)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path, tight=True)
 
 
 def figure_anisotropy_map(
@@ -314,8 +343,7 @@ def figure_anisotropy_map(
         ax.set_ylabel(lab)
     fig.colorbar(sc, ax=axes, label="log(w_ap / w_perp)", shrink=0.8)
     fig.suptitle(title, fontsize=10)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def figure_symmetry(path: PathLike, summary: pd.DataFrame) -> None:
@@ -335,6 +363,4 @@ def figure_symmetry(path: PathLike, summary: pd.DataFrame) -> None:
     ax.set_xticks(x, summary["outline"], rotation=30, ha="right", fontsize=8)
     ax.set_ylabel("replicates")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path, tight=True)
