@@ -1,16 +1,32 @@
 """Benchmark of the comparison stage on many tracked points (target: 100,000 points ≤ 5 s).
 
 On a synthetic egg outline at ``lmax`` with a known deformation and synthetic
-tracks (setup, not timed), one run of the stage is: the tracks' displacements
-between two time points, the projection mesh, registration (given transform)
-and projection of the track starts onto the outline, and the predicted flow
-at their material points with all metrics and ``n_boot`` bootstrap replicates
-per region (:func:`~spharm_mech.analysis.compare.compare_flow`). Reading CSVs
-and figures are not included.
+tracks (setup, not timed), two numbers are measured, each the median over
+``repeats`` runs after a warm-up run:
 
-Timings are medians over ``repeats`` runs after a warm-up run (which also pays
-the one-off open3d import, reported separately). The baseline, in the same
-process, is the previous implementation: the icosphere mesh of
+*compute only* (``total_s``, ``parts``)
+    The tracks' displacements between two time points (from the tracks table in
+    memory), the projection mesh, registration (given transform) and projection
+    of the track starts onto the outline, and the predicted flow at their
+    material points with all metrics and ``n_boot`` bootstrap replicates per
+    region (:func:`~spharm_mech.analysis.compare.compare_flow`). No files, no
+    figures.
+*full stage on files* (``stage_total_s``, ``stage_parts``)
+    What a user of ``spharm-mech compare-tracks`` waits for once Python and the
+    libraries are imported: :func:`~spharm_mech.stages.analysis.compare_tracks`
+    from the reference and deformed ``.shp3`` files, a plain tracks CSV and a
+    transform JSON (written to a temporary folder in the setup) to its outputs
+    there. Parts: ``read`` (the two shapes, the tracks CSV, the transform),
+    ``compute`` (the compute-only work above), ``write_tables`` (metrics.csv,
+    points.csv, report.json) and ``figures`` (the five PNGs, with the interpolated
+    observed flow); ``total`` is the whole call. A fresh process pays about 2 s
+    more (imports of numpy, scipy, pandas, matplotlib and open3d); time the
+    command line for that.
+
+The first run in the process (``first_run_s``, ``stage_first_run_s``) also pays
+the one-off open3d (and, for the stage, matplotlib) import. The baseline, in the
+same process, is the previous implementation of the compute-only part: the
+icosphere mesh of
 :meth:`SHShape.triangulate <spharm_mech.surface.shape.SHShape.triangulate>`
 (series summed per vertex), and Poisson-weight bootstrap sums
 (:func:`_poisson_bootstrap_sums`, weights ~ Poisson(1) per point); its total is
@@ -22,9 +38,12 @@ Run: ``spharm-mech bench --stage compare`` or ``python -m spharm_mech.analysis.b
 
 from __future__ import annotations
 
+import json
 import sys
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
@@ -49,6 +68,41 @@ def _median_parts(run: Callable[[], dict[str, float]], repeats: int) -> tuple[di
     return {k: float(np.median([s[k] for s in samples])) for k in samples[0]}, warm
 
 
+def _bench_stage_on_files(egg, moved, tracks, n_boot: int, repeats: int) -> tuple[dict, float]:
+    """Median parts of :func:`~spharm_mech.stages.analysis.compare_tracks` on files."""
+    from spharm_mech.io.shp3 import write_shp3
+    from spharm_mech.io.tables import write_csv
+    from spharm_mech.stages.analysis import compare_tracks
+
+    with tempfile.TemporaryDirectory(prefix="spharm-bench-compare-") as tmp:
+        folder = Path(tmp)
+        reference = write_shp3(egg, folder / "reference.shp3")
+        deformed = write_shp3(moved, folder / "deformed.shp3")
+        tracks_csv = write_csv(tracks, folder / "tracks.csv")
+        transform = folder / "transform.json"
+        transform.write_text(json.dumps({"rotation": np.eye(3).tolist(), "translation": [0, 0, 0]}))
+
+        def run() -> dict[str, float]:
+            parts: dict[str, float] = {}
+            t = time.perf_counter()
+            compare_tracks(
+                reference,
+                deformed,
+                tracks_csv,
+                folder / "out",
+                t0=0.0,
+                t1=10.0,
+                transform_path=transform,
+                n_boot=n_boot,
+                mirror=False,
+                timings=parts,
+            )
+            parts["total"] = time.perf_counter() - t
+            return parts
+
+        return _median_parts(run, repeats)
+
+
 def bench_compare(
     n_points: int = 100_000,
     lmax: int = 36,
@@ -56,6 +110,7 @@ def bench_compare(
     *,
     repeats: int = 3,
     baseline: bool = True,
+    stage: bool = True,
     print_line: Callable[[str], None] = print,
 ) -> dict:
     """Median wall times (s) of the comparison stage and its parts; prints a summary.
@@ -64,10 +119,13 @@ def bench_compare(
     -------
     dict
         ``n_points``, ``lmax``, ``n_boot``, ``repeats``, ``parts`` (median s per
-        part), ``total_s`` (median of the end-to-end time), ``first_run_s``; with
-        ``baseline`` also ``baseline_parts``, ``baseline_total_s``, ``speedup``
-        and ``max_metric_difference`` (largest |difference| of a metric's value
-        between the two, a correctness check).
+        part of the compute-only run), ``total_s`` (median of its end-to-end time),
+        ``first_run_s``; with ``baseline`` also ``baseline_parts``,
+        ``baseline_total_s``, ``speedup`` and ``max_metric_difference`` (largest
+        |difference| of a metric's value between the two, a correctness check); with
+        ``stage`` also ``stage_parts`` (median s of ``read``, ``compute``,
+        ``write_tables``, ``figures`` and ``total``), ``stage_total_s`` and
+        ``stage_first_run_s`` of the full stage on files (see the module docstring).
     """
     from spharm_mech.analysis.compare import _per_point_terms, compare_flow
     from spharm_mech.analysis.flow import flow_at, projection_mesh
@@ -85,7 +143,7 @@ def bench_compare(
     identity = {"rotation": np.eye(3)}
     tables = {}
 
-    def stage(make_mesh, boot: int, key: str) -> dict[str, float]:
+    def compute(make_mesh, boot: int, key: str) -> dict[str, float]:
         parts = {}
         t = time.perf_counter()
         obs = track_displacements(tracks, 0.0, 10.0)
@@ -104,7 +162,9 @@ def bench_compare(
         tables[key] = (result.table, att, x_ext)
         return parts
 
-    parts, warm = _median_parts(lambda: stage(lambda: projection_mesh(egg), n_boot, "new"), repeats)
+    parts, warm = _median_parts(
+        lambda: compute(lambda: projection_mesh(egg), n_boot, "new"), repeats
+    )
     out: dict = {
         "n_points": n_points,
         "lmax": lmax,
@@ -115,10 +175,10 @@ def bench_compare(
         "first_run_s": warm,
     }
     head = f"compare stage, {n_points} tracked points, L={lmax}, {n_boot} bootstraps/region"
-    line = f"{head}: {parts['total']:.2f} s (median of {repeats}; target <= 5 s)"
+    line = f"{head}, compute only: {parts['total']:.2f} s (median of {repeats})"
     if baseline:
         base, base_warm = _median_parts(
-            lambda: stage(lambda: egg.triangulate(6), 0, "base"), repeats
+            lambda: compute(lambda: egg.triangulate(6), 0, "base"), repeats
         )
         # the baseline's bootstrap: Poisson weights over each region's per-point terms
         _, att, x_ext = tables["base"]
@@ -175,6 +235,20 @@ def bench_compare(
             "  largest |difference| of a metric value, new vs baseline: "
             f"{out['max_metric_difference']:.2e}"
         )
+    if stage:
+        stage_parts, stage_warm = _bench_stage_on_files(egg, moved, tracks, n_boot, repeats)
+        out.update(
+            stage_parts=stage_parts,
+            stage_total_s=stage_parts["total"],
+            stage_first_run_s=stage_warm,
+        )
+        print_line(
+            f"{head}, full stage on files (compare_tracks: read CSV, compute, write tables, "
+            f"figures): {stage_parts['total']:.2f} s (median of {repeats}; target <= 5 s)"
+        )
+        for k in ("read", "compute", "write_tables", "figures"):
+            print_line(f"  {k:24s} {stage_parts[k]:7.3f} s")
+        print_line(f"  first run in the process: {stage_warm:.2f} s (pays the matplotlib import)")
     return out
 
 

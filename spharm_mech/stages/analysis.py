@@ -20,11 +20,14 @@ name the given file and say ``reference_mirrored``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import time
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, MutableMapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -51,12 +54,29 @@ from spharm_mech.analysis.reference import simulation_reference
 from spharm_mech.analysis.regions import embryo_coordinates, regions_from_config
 from spharm_mech.analysis.strain import strain_at
 from spharm_mech.io.shp3 import read_shp3
+from spharm_mech.io.tables import write_csv
+
+if TYPE_CHECKING:
+    from spharm_mech.analysis.compare import FlowComparison
+    from spharm_mech.analysis.regions import Region
+    from spharm_mech.surface.shape import SHShape, Triangulation
 
 PathLike = str | os.PathLike
 
 
 def _log(log: Callable[[str], None] | None) -> Callable[[str], None]:
     return log or (lambda line: None)
+
+
+@contextlib.contextmanager
+def _timed(timings: MutableMapping[str, float] | None, part: str) -> Iterator[None]:
+    """Add the wall time of the block to ``timings[part]`` (s), if ``timings`` is given."""
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        if timings is not None:
+            timings[part] = timings.get(part, 0.0) + time.perf_counter() - start
 
 
 def _json(path: Path, data: Mapping) -> None:
@@ -123,7 +143,7 @@ def predict_fields(
     table["stretch1"], table["stretch2"] = strain.stretches[:, 0], strain.stretches[:, 1]
     table["ap_ratio"], table["ap_elongation"] = ratio, elong
     table["s"], table["alpha"] = coords.s, coords.alpha
-    table.to_csv(out / "fields.csv", index=False)
+    write_csv(table, out / "fields.csv", float_format=None)  # exact: compared across runs
     indicators = flow_indicators(reference, deformed, dt)
     _json(
         out / "indicators.json",
@@ -173,100 +193,78 @@ def compare_tracks(
     figures: bool = True,
     mirror: bool | None = None,
     log: Callable[[str], None] | None = None,
+    timings: MutableMapping[str, float] | None = None,
 ) -> pd.DataFrame:
     """Compare a simulated step with tracked cells; returns the tidy metrics table.
 
-    ``mirror`` as in :func:`predict_fields`.
+    ``mirror`` as in :func:`predict_fields`. ``timings``, if given, receives the wall
+    time (s) of each part: ``read`` (the shapes, the tracks CSV, the transform),
+    ``compute`` (displacements, projection mesh, registration and projection, the
+    predicted flow, metrics and bootstraps), ``write_tables`` (metrics.csv, points.csv,
+    report.json) and ``figures`` (all PNGs, with the interpolated observed flow).
     """
-    from spharm_mech.analysis import plots
-
     log = _log(log)
     regs = _regions(regions)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
-        tracks = read_tracks(tracks_path, log=log)
-        observed = track_displacements(
-            tracks,
-            t0,
-            t1,
-            use_frames=use_frames,
-            minutes_per_unit=minutes_per_unit,
-            where=str(tracks_path),
-            log=log,
-        )
-        transform = read_transform(transform_path) if transform_path else None
-        mesh = projection_mesh(reference)
-        observed = attach_to_surface(
-            observed,
+        with _timed(timings, "read"):
+            reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
+            tracks = read_tracks(tracks_path, log=log)
+            transform = read_transform(transform_path) if transform_path else None
+        with _timed(timings, "compute"):
+            observed = track_displacements(
+                tracks,
+                t0,
+                t1,
+                use_frames=use_frames,
+                minutes_per_unit=minutes_per_unit,
+                where=str(tracks_path),
+                log=log,
+            )
+            mesh = projection_mesh(reference)
+            observed = attach_to_surface(
+                observed,
+                reference,
+                transform=transform,
+                mesh=mesh,
+                max_distance=max_distance,
+                where=str(tracks_path),
+                log=log,
+            )
+    with _timed(timings, "compute"):
+        x_ext = (float(mesh.verts[:, 0].min()), float(mesh.verts[:, 0].max()))
+        result = compare_flow(
             reference,
-            transform=transform,
-            mesh=mesh,
-            max_distance=max_distance,
-            where=str(tracks_path),
-            log=log,
+            deformed,
+            observed,
+            dt_sim=dt_sim,
+            regions=regs,
+            n_boot=n_boot,
+            seed=seed,
+            x_extent=x_ext,
         )
-    x_ext = (float(mesh.verts[:, 0].min()), float(mesh.verts[:, 0].max()))
-    result = compare_flow(
-        reference,
-        deformed,
-        observed,
-        dt_sim=dt_sim,
-        regions=regs,
-        n_boot=n_boot,
-        seed=seed,
-        x_extent=x_ext,
-    )
-    result.table.to_csv(out / "metrics.csv", index=False)
-    result.points.to_csv(out / "points.csv", index=False)
-    report = {
-        "source": "synthetic" if observed.synthetic else "observed",
-        **ref_info,
-        "deformed": str(deformed_path),
-        "tracks": str(tracks_path),
-        "t0": t0,
-        "t1": t1,
-        "dt_obs_min": observed.dt,
-        "dt_sim_min": dt_sim,
-        **observed.report,
-        "warnings": [str(w.message) for w in caught],
-        "regions": [r.__dict__ for r in regs],
-    }
-    _json(out / "report.json", report)
+    with _timed(timings, "write_tables"):
+        result.table.to_csv(out / "metrics.csv", index=False)
+        write_csv(result.points, out / "points.csv")
+        report = {
+            "source": "synthetic" if observed.synthetic else "observed",
+            **ref_info,
+            "deformed": str(deformed_path),
+            "tracks": str(tracks_path),
+            "t0": t0,
+            "t1": t1,
+            "dt_obs_min": observed.dt,
+            "dt_sim_min": dt_sim,
+            **observed.report,
+            "warnings": [str(w.message) for w in caught],
+            "regions": [r.__dict__ for r in regs],
+        }
+        _json(out / "report.json", report)
     if figures:
-        syn = observed.synthetic
-        plots.figure_regions(out / "regions.png", mesh.verts[::4], regs)
-        pts = result.points[result.points["near_surface"]]
-        pos = pts[["x", "y", "z"]].to_numpy()
-        plots.figure_flow(
-            out / "flow.png",
-            pos,
-            [
-                ("simulation", pts[["sim_vx", "sim_vy", "sim_vz"]].to_numpy()),
-                (
-                    f"{'synthetic ' if syn else ''}observation",
-                    pts[["obs_vx", "obs_vy", "obs_vz"]].to_numpy(),
-                ),
-            ],
-            synthetic=syn,
-        )
-        coarse = projection_mesh(reference, 4)
-        vn = surface_frame_at(reference.coeffs, coarse.theta, coarse.phi)["normal"]
-        vi, _ = interpolate_on_surface(
-            pos, pts[["obs_vx", "obs_vy", "obs_vz"]].to_numpy(), coarse.verts, vn
-        )
-        plots.figure_flow(
-            out / "observed_interpolated.png",
-            coarse.verts,
-            [(f"{'synthetic ' if syn else ''}observation, interpolated", vi)],
-            synthetic=syn,
-        )
-        plots.figure_speed_histograms(
-            out / "speed_histograms.png", result.points, regs, synthetic=syn
-        )
-        plots.figure_rose(out / "rose.png", result.points, regs, synthetic=syn)
+        with _timed(timings, "figures"):
+            _flow_figures(out, reference, mesh, result, regs, observed.synthetic)
     overall = result.table[result.table["region"] == "all"].set_index("metric")["value"]
     log(
         f"compare: {int(observed.near_surface.sum())} tracks, deviation "
@@ -274,6 +272,47 @@ def compare_tracks(
         f"{overall.get('inner_product', np.nan):.3f}, FVE {overall.get('fve', np.nan):.3f}"
     )
     return result.table
+
+
+def _flow_figures(
+    out: Path,
+    reference: SHShape,
+    mesh: Triangulation,
+    result: FlowComparison,
+    regs: Sequence[Region],
+    syn: bool,
+) -> None:
+    """The figures of :func:`compare_tracks`."""
+    from spharm_mech.analysis import plots
+
+    plots.figure_regions(out / "regions.png", mesh.verts[::4], regs)
+    pts = result.points[result.points["near_surface"]]
+    pos = pts[["x", "y", "z"]].to_numpy()
+    plots.figure_flow(
+        out / "flow.png",
+        pos,
+        [
+            ("simulation", pts[["sim_vx", "sim_vy", "sim_vz"]].to_numpy()),
+            (
+                f"{'synthetic ' if syn else ''}observation",
+                pts[["obs_vx", "obs_vy", "obs_vz"]].to_numpy(),
+            ),
+        ],
+        synthetic=syn,
+    )
+    coarse = projection_mesh(reference, 4)
+    vn = surface_frame_at(reference.coeffs, coarse.theta, coarse.phi)["normal"]
+    vi, _ = interpolate_on_surface(
+        pos, pts[["obs_vx", "obs_vy", "obs_vz"]].to_numpy(), coarse.verts, vn
+    )
+    plots.figure_flow(
+        out / "observed_interpolated.png",
+        coarse.verts,
+        [(f"{'synthetic ' if syn else ''}observation, interpolated", vi)],
+        synthetic=syn,
+    )
+    plots.figure_speed_histograms(out / "speed_histograms.png", result.points, regs, synthetic=syn)
+    plots.figure_rose(out / "rose.png", result.points, regs, synthetic=syn)
 
 
 def compare_cells(
@@ -314,7 +353,7 @@ def compare_cells(
         )
     result = compare_anisotropy(reference, deformed, cells, n_boot=n_boot, seed=seed)
     result.table.to_csv(out / "metrics.csv", index=False)
-    result.cells.to_csv(out / "cells.csv", index=False)
+    write_csv(result.cells, out / "cells.csv")
     _json(
         out / "report.json",
         {
