@@ -194,11 +194,17 @@ def test_vesicle_prolate_minimum(reduced_volume, expected):
     assert m["willmore"] < m0["willmore"]
 
 
-def test_membrane_penetration_of_a_grown_sphere():
-    r, gap = 50.0, 5.0
+def _sphere(r: float) -> np.ndarray:
+    """L = 1 coefficients of a sphere of radius r (µm) about the origin."""
     sphere = np.zeros((4, 3))
     sphere[coefficient_index(1, 1), 0] = sphere[coefficient_index(1, -1), 1] = r / np.sqrt(3)
     sphere[coefficient_index(1, 0), 2] = r / np.sqrt(3)
+    return sphere
+
+
+def test_membrane_penetration_of_a_grown_sphere():
+    r, gap = 50.0, 5.0
+    sphere = _sphere(r)
     membrane = VitellineMembrane(SHShape(sphere), gap, level=5)
     inside = max_membrane_penetration(sphere * (r + 0.5 * gap) / r, membrane, 5)
     outside = max_membrane_penetration(sphere * (r + 2 * gap) / r, membrane, 5)
@@ -209,9 +215,7 @@ def test_membrane_penetration_of_a_grown_sphere():
 def test_smooth_membrane_distance_matches_the_analytic_sphere():
     """Facet-plane distances (the optimiser's) equal |p| − (r + gap) up to the facets' sagitta."""
     r, gap = 50.0, 5.0
-    sphere = np.zeros((4, 3))
-    sphere[coefficient_index(1, 1), 0] = sphere[coefficient_index(1, -1), 1] = r / np.sqrt(3)
-    sphere[coefficient_index(1, 0), 2] = r / np.sqrt(3)
+    sphere = _sphere(r)
     membrane = VitellineMembrane(SHShape(sphere), gap, level=5)
     rng = np.random.default_rng(3)
     direction = rng.normal(size=(4000, 3))
