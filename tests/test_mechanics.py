@@ -257,3 +257,27 @@ def test_mirrored_membrane_penalty_equals_the_full_grid_one(egg):
     assert half_value == pytest.approx(full_value, rel=1e-4)
     g_full, g_half = free.restrict(full_grad), free.restrict(half_grad)
     assert np.linalg.norm(g_half - g_full) < 5e-3 * np.linalg.norm(g_full)
+
+
+def test_unconverged_steps_stop_the_run_unless_asked_to_go_on(egg):
+    """A step that exhausts its budget is a violation; stop_on_violation=False runs all steps."""
+    from spharm_mech.mechanics.simulate import ConstraintViolation, SimulationConfig, simulate
+
+    shape = SHShape(egg)
+    grid = shape.grid()
+    theta, _ = grid.mesh()
+    activity = (theta > 2.4).astype(float)  # a cap around the −z pole
+    config = SimulationConfig(
+        gamma_steps=(2.0, 4.0),
+        membrane_level=3,
+        intersection_level=3,
+        solver=SolverSettings(max_evaluations=5, progress_interval=0, restarts=0),
+    )
+    with pytest.raises(ConstraintViolation) as stopped:
+        simulate(shape, activity, config, log=lambda line: None)
+    assert len(stopped.value.reports) == 1
+    with pytest.raises(ConstraintViolation) as went_on:
+        simulate(shape, activity, config, log=lambda line: None, stop_on_violation=False)
+    reports = went_on.value.reports
+    assert [r.gamma for r in reports] == [2.0, 4.0]
+    assert all("did not converge" in v for r in reports for v in r.violations)

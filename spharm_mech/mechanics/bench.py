@@ -82,7 +82,9 @@ def bench_mechanics(
         config = SimulationConfig(solver=settings, gamma_steps=gamma_steps)
         start = time.perf_counter()
         try:
-            reports = simulate(shape, activity, config, log=lambda line: None)
+            reports = simulate(
+                shape, activity, config, log=lambda line: None, stop_on_violation=False
+            )
             status = "ok"
         except Exception as exc:  # a violated constraint still reports its energy
             reports, status = getattr(exc, "reports", []), f"failed: {exc}"

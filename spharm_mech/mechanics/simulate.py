@@ -132,6 +132,7 @@ def simulate(
     *,
     log: Callable[[str], None] | None = None,
     on_step: Callable[[StepReport], None] | None = None,
+    stop_on_violation: bool = True,
 ) -> list[StepReport]:
     """Run the γ steps on a canonical shape with an activity map.
 
@@ -146,6 +147,10 @@ def simulate(
         Progress lines (default: stderr).
     on_step : callable, optional
         Called with each checked step (e.g. to write its files at once).
+    stop_on_violation : bool
+        Raise at the first violating step (default). Otherwise run every step, each from
+        the previous result, and raise after the last one (benchmarks compare unconverged
+        runs step by step this way).
 
     Returns
     -------
@@ -185,6 +190,7 @@ def simulate(
     free = FreeCoefficients(ref_coeffs, lmax_fit=config.lmax_fit, mirror=config.mirror)
     start = free.base.copy()
     reports = []
+    failures: list[str] = []
     bending_scale = 1.0 + activity * (config.stiffness_ratio - 1.0)
     stretch_scale = 1.0 + activity * (config.stretch_ratio - 1.0)
     if config.legacy_stiffness:
@@ -251,10 +257,14 @@ def simulate(
         if on_step is not None:
             on_step(report)
         if violations:
-            error = ConstraintViolation(f"gamma={gamma:g}: " + "; ".join(violations))
-            error.reports = reports  # what was computed stays available to the caller
-            raise error
+            failures.append(f"gamma={gamma:g}: " + "; ".join(violations))
+            if stop_on_violation:
+                break
         start = result.coeffs
+    if failures:
+        error = ConstraintViolation(" | ".join(failures))
+        error.reports = reports  # what was computed stays available to the caller
+        raise error
     return reports
 
 
