@@ -88,6 +88,7 @@ class StepReport:
     converged: bool
     wall_time: float
     coeffs: NDArray[np.float64] = field(repr=False)
+    gradient_norm: float = float("nan")  # see StepResult.gradient_norm
 
     def summary(self) -> dict:
         """JSON-ready summary (without coefficients)."""
@@ -233,6 +234,7 @@ def simulate(
             converged=result.converged,
             wall_time=result.wall_time,
             coeffs=result.coeffs,
+            gradient_norm=result.gradient_norm,
         )
         violations = []
         if result.volume_error > config.volume_tolerance:
@@ -251,7 +253,8 @@ def simulate(
             f"(strain {result.energy['strain']:.4e}, bending {result.energy['bending']:.4e}), "
             f"|dV|/V={result.volume_error:.1e}, "
             f"membrane {penetration:.4f} um, self-intersecting={intersecting}, "
-            f"{result.evaluations} evals, {result.termination}, {result.wall_time:.1f}s"
+            f"{result.evaluations} evals, {result.termination}, |grad|={result.gradient_norm:.2e}, "
+            f"{result.wall_time:.1f}s"
         )
         reports.append(report)
         if on_step is not None:

@@ -182,6 +182,9 @@ class StepResult:
     converged: bool
     wall_time: float
     history: list[tuple[int, float, float]] = field(default_factory=list)
+    #: L2 norm of the gradient of the minimised objective (energy at exact volume plus the
+    #: membrane penalty) over the free coefficients at the solution (Pa·µm², energy per µm)
+    gradient_norm: float = float("nan")
 
 
 def _membrane_penalty(
@@ -467,6 +470,11 @@ def minimise(
             f"{PENALTY_LEVELS} penalty levels"
         )
         code = -4
+    g_final = np.empty(n)
+    if not derivative_free:
+        objective(x / scale, g_final)
+        g_final /= scale  # back from the preconditioned variables
+    gradient_norm = float(np.linalg.norm(g_final)) if not derivative_free else float("nan")
     if by_scaling:
         final = free.full(x)
         final[1:] *= np.cbrt(target_volume / volume(final, grid, orientation, gradient=False)[0])
@@ -489,6 +497,7 @@ def minimise(
         converged=converged,
         wall_time=time.perf_counter() - t0,
         history=state["history"],
+        gradient_norm=gradient_norm,
     )
 
 
