@@ -42,6 +42,8 @@ rule predict:
         "results/benchmarks/{sample}/predict_{scenario}.tsv"
     shadow:
         "minimal"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,
@@ -70,6 +72,8 @@ rule synthetic_observations:
         "results/benchmarks/{sample}/synthetic_observations_{scenario}.tsv"
     shadow:
         "minimal"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -115,6 +119,8 @@ rule compare_tracks:
         "results/benchmarks/{sample}/compare_tracks_{scenario}_{source}.tsv"
     shadow:
         "minimal"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -170,6 +176,8 @@ rule compare_cells:
         "results/benchmarks/{sample}/compare_cells_{scenario}_{source}.tsv"
     shadow:
         "minimal"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,
@@ -209,6 +217,8 @@ rule symmetry_study:
         "results/benchmarks/{sample}/symmetry_study.tsv"
     shadow:
         "minimal"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=3000,

@@ -223,3 +223,9 @@ if config["symmetry"]["scenario"] not in (None, *SCENARIOS):
         f"symmetry.scenario: {config['symmetry']['scenario']!r} is not one of the "
         f"scenarios {SCENARIOS}"
     )
+
+
+def viewer_outputs():
+    return expand(
+        "results/{sample}/{scenario}/viewer.html", sample=SAMPLES, scenario=SCENARIOS
+    )

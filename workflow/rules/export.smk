@@ -11,6 +11,8 @@ rule export_shape:
         "results/logs/{sample}/export_shape.log",
     benchmark:
         "results/benchmarks/{sample}/export_shape.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,
@@ -31,6 +33,8 @@ rule export_undeformed:
         "results/logs/{sample}/export_undeformed_{scenario}.log",
     benchmark:
         "results/benchmarks/{sample}/export_undeformed_{scenario}.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,
@@ -52,6 +56,8 @@ rule export_step:
         "results/logs/{sample}/export_{scenario}_{step}.log",
     benchmark:
         "results/benchmarks/{sample}/export_{scenario}_{step}.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,

@@ -11,6 +11,8 @@ rule synthetic_embryo:
         "results/logs/{sample}/synthetic_embryo.log",
     benchmark:
         "results/benchmarks/{sample}/synthetic_embryo.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -32,6 +34,8 @@ rule reconstruct_shape:
         "results/logs/{sample}/reconstruct_shape.log",
     benchmark:
         "results/benchmarks/{sample}/reconstruct_shape.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: config["threads"]["reconstruct"]
     resources:
         mem_mb=3000,
@@ -57,6 +61,8 @@ rule measure_shape:
         "results/logs/{sample}/measure_shape.log",
     benchmark:
         "results/benchmarks/{sample}/measure_shape.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -81,6 +87,8 @@ rule measure_truth:
         "results/logs/{sample}/measure_truth.log",
     benchmark:
         "results/benchmarks/{sample}/measure_truth.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1000,
@@ -111,6 +119,8 @@ rule plot_shape:
         "results/logs/{sample}/plot_shape_{field}.log",
     benchmark:
         "results/benchmarks/{sample}/plot_shape_{field}.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,

@@ -28,6 +28,8 @@ for _scenario in SCENARIOS:
         # folder and only the declared outputs of a successful job reach results/
         shadow:
             "minimal"
+        conda:
+            "../envs/spharm-mech.yaml"
         threads: config["threads"]["simulate"]
         resources:
             mem_mb=4000,
@@ -58,6 +60,8 @@ rule steps_table:
         "results/logs/{sample}/steps_table_{scenario}.log",
     benchmark:
         "results/benchmarks/{sample}/steps_table_{scenario}.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=500,
@@ -102,6 +106,8 @@ rule plot_scenario:
         "results/logs/{sample}/plot_scenario_{scenario}.log",
     benchmark:
         "results/benchmarks/{sample}/plot_scenario_{scenario}.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,

@@ -3,12 +3,6 @@
 # or activity field, displacement or anisotropy, with flow arrows; linked from the report.
 
 
-def viewer_outputs():
-    return expand(
-        "results/{sample}/{scenario}/viewer.html", sample=SAMPLES, scenario=SCENARIOS
-    )
-
-
 rule viewer:
     input:
         reference="results/{sample}/{scenario}/activity.shp3",
@@ -34,6 +28,8 @@ rule viewer:
         "results/logs/{sample}/viewer_{scenario}.log",
     benchmark:
         "results/benchmarks/{sample}/viewer_{scenario}.tsv"
+    conda:
+        "../envs/spharm-mech.yaml"
     threads: 1
     resources:
         mem_mb=1500,
