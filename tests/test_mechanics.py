@@ -281,3 +281,29 @@ def test_unconverged_steps_stop_the_run_unless_asked_to_go_on(egg):
     reports = went_on.value.reports
     assert [r.gamma for r in reports] == [2.0, 4.0]
     assert all("did not converge" in v for r in reports for v in r.violations)
+
+
+def test_a_shell_pressed_against_the_membrane_converges_inside_it(egg):
+    """Membrane active over a large area (legacy stiffness, strong ventral cap): converged,
+    touching the membrane (within 0.2 µm) but nowhere more than 0.01 µm outside it."""
+    from spharm_mech.mechanics.simulate import SimulationConfig, simulate
+    from spharm_mech.surface.align import symmetrize
+
+    shape = SHShape(egg)
+    pos = shape.grid().synthesize(egg)
+    activity = (pos[..., 2] < -0.6 * np.abs(pos[..., 2]).max()).astype(float)
+    config = SimulationConfig(
+        gamma_steps=(20.0,),
+        legacy_stiffness=True,
+        membrane_level=5,
+        intersection_level=4,
+        solver=SolverSettings(progress_interval=0),
+    )
+    (report,) = simulate(shape, activity, config, log=lambda line: None)
+    assert report.converged, report.termination
+    assert report.max_membrane_penetration <= 0.01
+    membrane = VitellineMembrane(symmetrize(shape), config.membrane_gap, level=5)
+    tri = SHShape(report.coeffs).triangulate(5)
+    distance, _ = membrane.signed_distance(tri.verts)
+    assert distance.max() > -0.2  # in contact: the constraint is active, not idle
+    assert report.volume_error <= 1e-9
