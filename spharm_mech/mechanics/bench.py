@@ -36,6 +36,7 @@ def bench_mechanics(
     lmax: int = 36,
     full_run: bool = True,
     sbplx_factor: float = 10.0,
+    alternatives: tuple[str, ...] = ("LD_MMA", "LD_CCSAQ"),
     print_line: Callable[[str], None] = print,
 ) -> dict:
     """Time energy+gradient, the two-step gradient-based run, and LN_SBPLX with a time budget.
@@ -48,6 +49,9 @@ def bench_mechanics(
         Also run the full two-step simulation (minutes).
     sbplx_factor : float
         LN_SBPLX gets this multiple of the gradient run's wall time (0 = skip).
+    alternatives : tuple of str
+        Other NLopt gradient methods run on the first γ step with twice L-BFGS's time for
+        it (the justification of the default).
     """
     from spharm_mech.bench import median_time
     from spharm_mech.mechanics.energy import ShellEnergy
@@ -102,6 +106,25 @@ def bench_mechanics(
         f"{final:.6e}, evaluations {[r.evaluations for r in reports]}, "
         f"terminations {[r.termination for r in reports]}"
     )
+    out["alternatives"] = {}
+    step_time = reports[0].wall_time if reports else 0.0
+    for algorithm in alternatives if reports else ():
+        # the other gradient methods NLopt offers, on the first step with twice L-BFGS's time
+        settings = SolverSettings(algorithm=algorithm, progress_interval=0, max_time=2 * step_time)
+        alt, alt_wall, alt_status = run(settings, gamma_steps=(reports[0].gamma,))
+        out["alternatives"][algorithm] = {
+            "wall_s": alt_wall,
+            "status": alt_status,
+            "steps": [r.summary() for r in alt],
+        }
+        if alt:
+            print_line(
+                f"gamma={reports[0].gamma:g} with {algorithm} ({2 * step_time:.0f} s, twice "
+                f"L-BFGS's): energy {alt[0].energy['total']:.6e} after {alt[0].evaluations} "
+                f"evaluations ({alt[0].termination}) vs LD_LBFGS "
+                f"{reports[0].energy['total']:.6e} after {reports[0].evaluations} "
+                f"({reports[0].termination}, {step_time:.0f} s)"
+            )
     if sbplx_factor > 0:
         budget = sbplx_factor * wall
         settings = SolverSettings(

@@ -45,6 +45,8 @@ STALL_WINDOW = 20
 #: Free coefficients stay within this many µm of their start (box bounds): keeps L-BFGS's
 #: first, gradient-sized steps from jumping to absurd shapes.
 COEFFICIENT_BOUND = 25.0
+#: First step (µm per coefficient) of the moving-asymptote methods (LD_MMA, LD_CCSAQ).
+INITIAL_STEP = 0.1
 
 #: Grid points are kept this far (µm) inside the membrane so the surface between them,
 #: checked on a finer triangulation, stays within the 0.01 µm tolerance.
@@ -441,6 +443,10 @@ def minimise(
     if derivative_free:
         step = np.maximum(np.abs(free.free(start)), 1e-2)
         outer.set_initial_step(0.01 * step / scale)
+    elif settings.algorithm in ("LD_MMA", "LD_CCSAQ"):
+        # their first moves span the initial step (default: a fraction of the ±25 µm box),
+        # which folds the surface; start with 0.1 µm per coefficient instead
+        outer.set_initial_step(INITIAL_STEP / scale)
     x = free.free(start)
     state["x"] = x.copy()
     attempts: list[str] = []
