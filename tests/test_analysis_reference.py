@@ -136,3 +136,35 @@ def test_simulation_reference_without_any_mirror_evidence_keeps_the_reference(mi
         "mirror": False,
         "mirror_source": "inferred",
     }
+
+
+@pytest.mark.parametrize("script", ["export_mesh", "viewer", "plot_scenario"])
+def test_workflow_scripts_show_the_displacement_from_the_same_reference(
+    mirrored_run, tmp_path, script
+):
+    """The mesh export, viewer and scenario figure decide the reference like predict does."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    activity, sym, step = mirrored_run
+    path = Path(__file__).resolve().parents[1] / "workflow" / "scripts" / f"{script}.py"
+
+    def run(reference, *flags):
+        out = tmp_path / f"{Path(reference).stem}{''.join(flags)}"
+        out.mkdir()
+        if script == "export_mesh":
+            args = [step, "-o", out / "m.vtk", "--level", "3", "--reference", reference]
+        elif script == "viewer":
+            args = [reference, step, "-o", out / "v.html", "--level", "2"]
+        else:
+            args = [reference, step, "--level", "2", "--activity-png", out / "a.png"]
+            args += ["--displacement-png", out / "d.png"]
+        res = subprocess.run([sys.executable, path, *args, *flags], capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        return {p.name: p.read_bytes() for p in out.iterdir() if p.name != "a.png"}
+
+    expected = run(sym)
+    assert run(activity) == expected  # from the step's sidecar: mirror: true
+    assert run(activity, "--mirror") == expected
+    assert run(activity, "--no-mirror") != expected

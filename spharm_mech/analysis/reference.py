@@ -20,11 +20,17 @@ the mirror-asymmetric part of the outline shows up as spurious displacement.
 
 Projecting a shape that is already symmetric changes nothing, so applying the
 projection when in doubt is harmless.
+
+Every consumer of a step's displacement goes through here: the analysis stages
+(:func:`read_simulation_pair`) and the workflow's viewer, mesh export and scenario
+figures (:func:`read_simulation_pair`, :func:`steps_reference`).
 """
 
 from __future__ import annotations
 
+import os
 import warnings
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -107,11 +113,63 @@ def simulation_reference(
     return (symmetrize(reference) if mirror else reference), info
 
 
+def _log_reference(reference_path, info: dict, log: Callable[[str], None] | None) -> None:
+    if log is not None and info["reference_mirrored"]:
+        log(
+            f"reference: the sagittal mirror projection of {reference_path} (the simulation "
+            f"imposed mirror symmetry; {info['mirror_source']})"
+        )
+
+
+def read_simulation_pair(
+    reference_path: str | os.PathLike,
+    deformed_path: str | os.PathLike,
+    mirror: bool | None = None,
+    log: Callable[[str], None] | None = None,
+) -> tuple[SHShape, SHShape, dict]:
+    """Read a step and the undeformed shape its simulation started from.
+
+    :func:`simulation_reference` on the two files; ``log`` is told when the mirror
+    projection is used. Returns ``(reference, deformed, info)``, ``info`` with
+    ``reference`` (the given path) added.
+    """
+    from spharm_mech.io.shp3 import read_shp3
+
+    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
+    reference, info = simulation_reference(reference, deformed, mirror)
+    _log_reference(reference_path, info, log)
+    return reference, deformed, {"reference": str(reference_path), **info}
+
+
+def steps_reference(
+    reference: SHShape,
+    steps: Sequence[SHShape],
+    mirror: bool | None = None,
+    reference_path: str | os.PathLike = "the reference",
+    log: Callable[[str], None] | None = None,
+) -> tuple[SHShape, dict]:
+    """:func:`simulation_reference` for the steps of one run (they share one start).
+
+    Decided from the first step; without steps, ``mirror`` alone decides (None: the
+    reference as given).
+    """
+    if steps:
+        reference, info = simulation_reference(reference, steps[0], mirror)
+    else:
+        info = {"reference_mirrored": bool(mirror), "mirror": mirror, "mirror_source": "given"}
+        if mirror:
+            reference = symmetrize(reference)
+    _log_reference(reference_path, info, log)
+    return reference, {"reference": str(reference_path), **info}
+
+
 __all__ = [
     "ReferenceWarning",
     "SYMMETRY_RTOL",
     "is_mirror_symmetric",
     "mirror_asymmetry",
+    "read_simulation_pair",
     "simulation_mirror",
     "simulation_reference",
+    "steps_reference",
 ]

@@ -50,7 +50,7 @@ from spharm_mech.analysis.observations import (
     read_transform,
     track_displacements,
 )
-from spharm_mech.analysis.reference import simulation_reference
+from spharm_mech.analysis.reference import read_simulation_pair
 from spharm_mech.analysis.regions import embryo_coordinates, regions_from_config
 from spharm_mech.analysis.strain import strain_at
 from spharm_mech.io.shp3 import read_shp3
@@ -83,28 +83,6 @@ def _json(path: Path, data: Mapping) -> None:
     path.write_text(json.dumps(data, indent=2, default=lambda o: np.asarray(o).tolist()) + "\n")
 
 
-def _read_pair(
-    reference_path: PathLike,
-    deformed_path: PathLike,
-    mirror: bool | None,
-    log: Callable[[str], None],
-):
-    """The step and the undeformed shape its simulation started from, plus what was decided.
-
-    See :func:`~spharm_mech.analysis.reference.simulation_reference`: with mirror
-    symmetry the displacements are taken from the sagittal mirror projection of the
-    given reference (``mirror`` None: as the step's sidecar says, else inferred).
-    """
-    reference, deformed = read_shp3(reference_path), read_shp3(deformed_path)
-    reference, info = simulation_reference(reference, deformed, mirror)
-    if info["reference_mirrored"]:
-        log(
-            f"reference: the sagittal mirror projection of {reference_path} (the simulation "
-            f"imposed mirror symmetry; {info['mirror_source']})"
-        )
-    return reference, deformed, {"reference": str(reference_path), **info}
-
-
 def predict_fields(
     reference_path: PathLike,
     deformed_path: PathLike,
@@ -119,14 +97,15 @@ def predict_fields(
 
     ``mirror``: whether the simulation imposed sagittal mirror symmetry, so that
     displacements are taken from the mirror projection of the reference (default:
-    from the step's sidecar, else inferred; :func:`_read_pair`).
+    from the step's sidecar, else inferred;
+    :func:`~spharm_mech.analysis.reference.read_simulation_pair`).
 
     Returns the indicators (:func:`~spharm_mech.analysis.indicators.flow_indicators`).
     """
     from spharm_mech.analysis.plots import figure_anisotropy_map, figure_flow
 
     log = _log(log)
-    reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
+    reference, deformed, ref_info = read_simulation_pair(reference_path, deformed_path, mirror, log)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     flow, mesh = flow_on_triangulation(reference, deformed, level, dt)
@@ -210,7 +189,9 @@ def compare_tracks(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         with _timed(timings, "read"):
-            reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
+            reference, deformed, ref_info = read_simulation_pair(
+                reference_path, deformed_path, mirror, log
+            )
             tracks = read_tracks(tracks_path, log=log)
             transform = read_transform(transform_path) if transform_path else None
         with _timed(timings, "compute"):
@@ -339,7 +320,9 @@ def compare_cells(
     out.mkdir(parents=True, exist_ok=True)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        reference, deformed, ref_info = _read_pair(reference_path, deformed_path, mirror, log)
+        reference, deformed, ref_info = read_simulation_pair(
+            reference_path, deformed_path, mirror, log
+        )
         table, tensors = read_cells(cells_path)
         transform = read_transform(transform_path) if transform_path else None
         cells = map_cells(
@@ -394,7 +377,9 @@ def make_synthetic(
         write_trackmate_csv,
     )
 
-    reference, truth, ref_info = _read_pair(reference_path, truth_path, mirror, _log(None))
+    reference, truth, ref_info = read_simulation_pair(
+        reference_path, truth_path, mirror, _log(None)
+    )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tracks = synthetic_tracks(reference, truth, n_tracks, noise=noise, seed=seed)
