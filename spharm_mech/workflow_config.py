@@ -17,9 +17,10 @@ repeats them so that ``snakemake.utils.validate`` can fill them in, and
 from __future__ import annotations
 
 import copy
-import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+
+from spharm_mech.genes import GENE_ALIASES, base_name, matching_fields  # noqa: F401 (re-exported)
 
 #: Genes of the synthetic embryo (:data:`spharm_mech.synthetic.embryo.GENES`).
 SYNTHETIC_GENES = ("sna", "twi", "hkb", "dl", "Dfd", "eve", "ftz")
@@ -32,16 +33,6 @@ DEFAULT_EVENT_GENES = {
     "expression": ("Dfd",),
 }
 
-#: Gene aliases (:data:`spharm_mech.activity.maps.GENE_ALIASES`).
-GENE_ALIASES: dict[str, tuple[str, ...]] = {
-    "dl": ("dl", "dorsal"),
-    "sna": ("sna", "snail"),
-    "twi": ("twi", "twist"),
-    "hkb": ("hkb", "huckebein"),
-    "dfd": ("dfd", "deformed"),
-    "eve": ("eve", "even-skipped"),
-    "ftz": ("ftz", "fushi-tarazu"),
-}
 
 #: Columns of a points table that are coordinates, not genes.
 COORDINATE_COLUMNS = {"x", "y", "z", "xcoord", "ycoord", "zcoord", "position_x", "position_y"}
@@ -57,21 +48,12 @@ class WorkflowConfigError(ValueError):
     """A configuration problem found at parse time; the message names the key or file."""
 
 
-def base_name(tag: str) -> str:
-    """Field tag → lower-case gene name: ``'sna__6' → 'sna'`` (as the activity stage does)."""
-    return re.sub(r"__\d+$", "", tag.strip().rstrip("]")).lower()
-
-
 def gene_available(gene: str, fields: Iterable[str]) -> bool:
     """True if ``gene`` (or an alias) names exactly one of ``fields``."""
     fields = list(fields)
     if gene in fields:
         return True
-    wanted = {gene.lower(), *GENE_ALIASES.get(gene.lower(), ())}
-    for aliases in GENE_ALIASES.values():
-        if gene.lower() in aliases:
-            wanted.update(aliases)
-    return sum(base_name(f) in wanted for f in fields) == 1
+    return len(matching_fields(gene, fields)) == 1
 
 
 def event_genes(event: Mapping) -> list[str]:

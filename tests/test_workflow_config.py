@@ -81,12 +81,11 @@ def test_event_schema_covers_activity_event():
 
 
 def test_copied_constants_match_the_package():
-    from spharm_mech.activity.maps import DEFAULT_GENES, GENE_ALIASES
+    from spharm_mech.activity.maps import DEFAULT_GENES
     from spharm_mech.synthetic.embryo import GENES
 
     assert tuple(GENES) == wc.SYNTHETIC_GENES
     assert {k: tuple(v) for k, v in DEFAULT_GENES.items()} == wc.DEFAULT_EVENT_GENES
-    assert GENE_ALIASES == wc.GENE_ALIASES
 
 
 def test_default_config_is_valid_and_every_key_documented():

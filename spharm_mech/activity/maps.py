@@ -52,7 +52,6 @@ Kinds of event (:class:`ActivityEvent`):
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
@@ -60,6 +59,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.errors import InputError
+from spharm_mech.genes import GENE_ALIASES, matching_fields  # noqa: F401 (GENE_ALIASES re-exported)
 from spharm_mech.sh.transform import SHGrid, evaluate
 from spharm_mech.surface.align import first_order_matrix
 from spharm_mech.surface.geometry import SurfaceGeometry
@@ -88,18 +88,6 @@ DEFAULT_GENES = {
     "dorsal_band": {"dl": 1.0},
     "gradient": {"dl": 1.0},
     "expression": {"Dfd": 1.0},
-}
-
-#: Alternative names of genes in field tags (lower case). BDTNP/original
-#: files tag genes ``<name>__<cohort>`` and call dl ``dorsal``.
-GENE_ALIASES: dict[str, tuple[str, ...]] = {
-    "dl": ("dl", "dorsal"),
-    "sna": ("sna", "snail"),
-    "twi": ("twi", "twist"),
-    "hkb": ("hkb", "huckebein"),
-    "dfd": ("dfd", "deformed"),
-    "eve": ("eve", "even-skipped"),
-    "ftz": ("ftz", "fushi-tarazu"),
 }
 
 
@@ -313,11 +301,6 @@ class ActivityResult:
 
 
 # -- gene lookup ----------------------------------------------------------------------
-def _base_name(tag: str) -> str:
-    """Field tag → lower-case gene name: ``'sna__6' → 'sna'``, ``'hbP__6]' → 'hbp'``."""
-    return re.sub(r"__\d+$", "", tag.strip().rstrip("]")).lower()
-
-
 def find_gene_field(shape: SHShape, gene: str) -> str:
     """The field of ``shape`` holding ``gene``, accepting aliases.
 
@@ -332,11 +315,7 @@ def find_gene_field(shape: SHShape, gene: str) -> str:
     """
     if gene in shape.fields:
         return gene
-    wanted = {gene.lower(), *GENE_ALIASES.get(gene.lower(), ())}
-    for aliases in GENE_ALIASES.values():  # an alias given for a canonical name
-        if gene.lower() in aliases:
-            wanted.update(aliases)
-    matches = [n for n in shape.fields if _base_name(n) in wanted]
+    matches = matching_fields(gene, shape.fields)
     if len(matches) == 1:
         return matches[0]
     available = ", ".join(shape.field_names) or "(none)"
