@@ -26,8 +26,9 @@ SNAKEFILE = ROOT / "Snakefile"
 TEST_CONFIG = ROOT / "config" / "test.yaml"
 
 
-def snakemake(workdir: Path, *args: str, configfiles=(TEST_CONFIG,), timeout=240):
-    cmd = [
+def snakemake_command(workdir: Path, *args: str, configfiles=(TEST_CONFIG,)) -> list[str]:
+    """``python -m snakemake ARGS`` on this repository's Snakefile in ``workdir``, 2 cores."""
+    return [
         sys.executable,
         "-m",
         "snakemake",
@@ -41,6 +42,10 @@ def snakemake(workdir: Path, *args: str, configfiles=(TEST_CONFIG,), timeout=240
         "--configfile",
         *[str(c) for c in configfiles],
     ]
+
+
+def snakemake(workdir: Path, *args: str, configfiles=(TEST_CONFIG,), timeout=240):
+    cmd = snakemake_command(workdir, *args, configfiles=configfiles)
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 

@@ -17,33 +17,15 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
-from test_workflow import SNAKEFILE, TEST_CONFIG, new_workdir, snakemake
+from test_workflow import new_workdir, snakemake, snakemake_command
 
 SKIP_DIRS = ("logs", "benchmarks")
-
-
-def _command(workdir: Path, *args: str) -> list[str]:
-    return [
-        sys.executable,
-        "-m",
-        "snakemake",
-        *args,
-        "--snakefile",
-        str(SNAKEFILE),
-        "--directory",
-        str(workdir),
-        "--cores",
-        "2",
-        "--configfile",
-        str(TEST_CONFIG),
-    ]
 
 
 def _result_files(workdir: Path) -> dict[str, Path]:
@@ -142,7 +124,7 @@ def test_interrupted_simulate_resumes_to_identical_results(reference_run, tmp_pa
     work = new_workdir(tmp_path / "interrupted")
     log = open(tmp_path / "interrupted.log", "w")  # noqa: SIM115 - closed below
     proc = subprocess.Popen(
-        _command(work), stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        snakemake_command(work), stdout=log, stderr=subprocess.STDOUT, start_new_session=True
     )
     try:
         scenario = _wait_for_simulate(work, proc)
