@@ -90,3 +90,11 @@ def test_mirror_grid_values_is_sagittal_average():
     np.testing.assert_allclose(
         mirror_grid_values(values), np.cos(2 * phi) * np.cos(theta), atol=1e-12
     )
+
+
+@pytest.mark.parametrize("steps", ['[2, "x"]', '"12"', "5"])
+def test_bad_gamma_steps_name_the_file_and_key(tmp_path, steps):
+    path = tmp_path / "sim.yaml"
+    path.write_text(f"gamma_steps: {steps}\n")
+    with pytest.raises(InputError, match=r"sim\.yaml: gamma_steps must be a list of numbers"):
+        load_simulation_config(path)

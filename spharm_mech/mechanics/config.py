@@ -46,7 +46,14 @@ def simulation_from_dict(
     material = _build(Material, data.pop("material", {}) or {}, f"{where}: material")
     solver = _build(SolverSettings, data.pop("solver", {}) or {}, f"{where}: solver")
     if "gamma_steps" in data:
-        data["gamma_steps"] = tuple(float(g) for g in data["gamma_steps"])
+        try:
+            if not isinstance(data["gamma_steps"], list | tuple):
+                raise TypeError  # a string would iterate into single digits
+            data["gamma_steps"] = tuple(float(g) for g in data["gamma_steps"])
+        except (TypeError, ValueError):
+            raise InputError(
+                f"{where}: gamma_steps must be a list of numbers, got {data['gamma_steps']!r}"
+            ) from None
     config = _build(SimulationConfig, {**data, "material": material, "solver": solver}, where)
     events = [ActivityEvent.from_dict(e) for e in events_data]
     return config, events
