@@ -316,7 +316,7 @@ def minimise(
     }
     t0 = time.perf_counter()
 
-    def membrane_term(x, coeffs, z, lam, want_gradient):
+    def membrane_term(coeffs, z, lam, want_gradient):
         """Penalty weight × membrane penetration of the shell ``coeffs`` (the scaled ``z``)."""
         value, g, max_distance = _membrane_penalty(
             membrane,
@@ -357,7 +357,7 @@ def minimise(
         total = terms.total
         g = free.restrict(terms.gradient) if want_gradient else None
         if membrane is not None:
-            penalty, g_pen = membrane_term(x, coeffs, z, lam, want_gradient)
+            penalty, g_pen = membrane_term(coeffs, z, lam, want_gradient)
             total += penalty
             if g_pen is not None:
                 g = g + g_pen
@@ -476,16 +476,14 @@ def minimise(
             f"{PENALTY_LEVELS} penalty levels"
         )
         code = -4
-    g_final = np.empty(n)
+    gradient_norm = float("nan")
     if not derivative_free:
+        g_final = np.empty(n)
         objective(x / scale, g_final)
-        g_final /= scale  # back from the preconditioned variables
-    gradient_norm = float(np.linalg.norm(g_final)) if not derivative_free else float("nan")
+        gradient_norm = float(np.linalg.norm(g_final / scale))  # unpreconditioned variables
+    final = free.full(x)
     if by_scaling:
-        final = free.full(x)
         final[1:] *= np.cbrt(target_volume / volume(final, grid, orientation, gradient=False)[0])
-    else:
-        final = free.full(x)
     targets = [(lambda c, g=True: volume(c, grid, orientation, g), target_volume)]
     if target_area is not None:
         targets.append((lambda c, g=True: area(c, grid, g), target_area))
