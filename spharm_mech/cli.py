@@ -265,9 +265,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     # machine adds noise, not speed, to these small products
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
-    from spharm_mech.bench import run_benchmarks
+    from spharm_mech.bench import bench_record, run_benchmarks, write_json
 
-    run_benchmarks(args.stage)
+    # with --json on standard output, the human-readable lines go to stderr
+    to_stdout = args.json is None or args.json != "-"
+    results = run_benchmarks(
+        args.stage, print_line=lambda line: print(line, file=None if to_stdout else sys.stderr)
+    )
+    if args.json is not None:
+        write_json(bench_record(results, args.stage), args.json)
     return 0
 
 
@@ -500,6 +506,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=["sh"],
         choices=["sh", "reconstruct", "mechanics", "compare"],
         help="which benchmarks to run",
+    )
+    p.add_argument(
+        "--json",
+        nargs="?",
+        const="-",
+        default=None,
+        metavar="FILE",
+        help="also write every figure (times, ratios, commit, machine) as one JSON object "
+        "to FILE, or to standard output without FILE (the lines then go to stderr)",
     )
     p.set_defaults(func=_cmd_bench)
     return parser

@@ -338,7 +338,7 @@ def test_cli_from_points_on_synthetic_nuclei(synthetic_csv, tmp_path):
 
 
 def test_bench_from_points_reports_every_stage(synthetic_csv):
-    from spharm_mech.fit.bench import bench_from_points
+    from spharm_mech.bench.from_points import bench_from_points
 
     lines = []
     r = bench_from_points(synthetic_csv, lmax=8, baselines=False, print_line=lines.append)

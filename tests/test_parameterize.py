@@ -18,7 +18,7 @@ import pytest
 from skimage.measure import marching_cubes
 
 from spharm_mech.parameterize import map_quality, parameterize_sphere, sphere_angles
-from spharm_mech.parameterize.bench import benchmark_parameterize
+from spharm_mech.bench.parameterize import benchmark_parameterize
 from spharm_mech.parameterize.mobius import boost, mobius_normalize
 
 DATA = Path(__file__).parents[1] / ".." / "shared" / "data"

@@ -337,7 +337,7 @@ def test_lightsheet_mesh_hole_filling(lightsheet_path: Path):
 
 
 def test_benchmark_surfacing_reports_ratios():
-    from spharm_mech.reconstruct.bench import benchmark_surfacing
+    from spharm_mech.bench.surfacing import benchmark_surfacing
 
     x = ellipsoid_points(250.0, 100.0, 100.0, 1500, seed=5)
     out = benchmark_surfacing(x, dense_subset=400, n_eval=2000)

@@ -2,8 +2,12 @@
 
 Runs on the original's ``vfi_result.shp3`` (the BDTNP embryo) in the canonical
 pose with mirror symmetry, L = 36, the paper's dorsal-band map and γ steps
-2, 20. The original needed ~0.15 s per gradient-free evaluation at L = 32 and
-3 h for an unconverged run (DESIGN §8); those are quoted, not re-run.
+2, 20. The original's figures are quoted, not re-run here: its objective
+(coefficient update + shell energy on its 60 × 60 grid, no gradient, no
+volume constraint) was timed on this machine (g++ 12, Eigen 3.4, -O2 and
+-O3 -march=native) at 52–96 ms per call at L = 36 and 37–65 ms at L = 32; its
+volume constraint adds 16–48 ms per call; an unconverged run took 3 h. Our
+energy *with* its analytic gradient is compared against that range.
 """
 
 from __future__ import annotations
@@ -14,7 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-ORIGINAL_SECONDS_PER_EVALUATION = 0.15  # DESIGN §8, L = 32, no gradient
+from spharm_mech.bench.timing import median_time
+
+#: The original's gradient-free objective per call at L = 36, s (fastest, slowest build).
+ORIGINAL_OBJECTIVE_S = (0.052, 0.096)
+#: The same at L = 32, s.
+ORIGINAL_OBJECTIVE_L32_S = (0.037, 0.065)
+#: What the original's volume constraint adds per call, s.
+ORIGINAL_VOLUME_CONSTRAINT_S = (0.016, 0.048)
 
 
 def vfi_problem(data_dir: Path, lmax: int = 36):
@@ -53,7 +64,6 @@ def bench_mechanics(
         Other NLopt gradient methods run on the first γ step with twice L-BFGS's time for
         it (the justification of the default).
     """
-    from spharm_mech.bench import median_time
     from spharm_mech.mechanics.energy import ShellEnergy
     from spharm_mech.mechanics.material import Material
     from spharm_mech.mechanics.simulate import SimulationConfig, simulate
@@ -66,18 +76,33 @@ def bench_mechanics(
     per_eval = median_time(lambda: energy(perturbed), repeats=21)
     target = energy(shape.coeffs, gradient=False).volume
     per_eval_volume = median_time(lambda: energy.at_volume(perturbed, target), repeats=21)
+    lo, hi = ORIGINAL_OBJECTIVE_S
+    vlo, vhi = (
+        a + b for a, b in zip(ORIGINAL_OBJECTIVE_S, ORIGINAL_VOLUME_CONSTRAINT_S, strict=True)
+    )
     out = {
         "lmax": lmax,
         "grid": [energy.grid.n_theta, energy.grid.n_phi],
         "energy_gradient_s": per_eval,
         "energy_gradient_at_volume_s": per_eval_volume,
-        "speedup_vs_original_eval": ORIGINAL_SECONDS_PER_EVALUATION / per_eval,
+        "original_objective_s": list(ORIGINAL_OBJECTIVE_S),
+        "original_objective_volume_s": [vlo, vhi],
+        # ratios to the original's fastest build (the conservative figure) and slowest
+        "speedup_vs_original_objective": [lo / per_eval, hi / per_eval],
+        "speedup_at_volume_vs_original_objective_volume": [
+            vlo / per_eval_volume,
+            vhi / per_eval_volume,
+        ],
     }
+    s_lo, s_hi = out["speedup_vs_original_objective"]
+    v_lo, v_hi = out["speedup_at_volume_vs_original_objective_volume"]
     print_line(
         f"mechanics L={lmax} grid {energy.grid.n_theta}x{energy.grid.n_phi}: energy+gradient "
-        f"{per_eval * 1e3:.2f} ms (median of 21) vs original ~150 ms per gradient-free "
-        f"evaluation -> {out['speedup_vs_original_eval']:.0f}x; at exact volume (what the "
-        f"solver calls) {per_eval_volume * 1e3:.2f} ms"
+        f"{per_eval * 1e3:.2f} ms (median of 21) vs the original's gradient-free objective "
+        f"{lo * 1e3:.0f}-{hi * 1e3:.0f} ms (L=36, measured here) -> {s_lo:.1f}-{s_hi:.1f}x; "
+        f"at exact volume (what the solver calls) {per_eval_volume * 1e3:.2f} ms vs "
+        f"{vlo * 1e3:.0f}-{vhi * 1e3:.0f} ms with the original's volume constraint -> "
+        f"{v_lo:.1f}-{v_hi:.1f}x"
     )
     if not full_run:
         return out

@@ -6,17 +6,16 @@ in open3d, LAPACK, ... that ``tracemalloc`` does not see) belongs to that
 stage alone; the import footprint of the child is reported beside it. The
 whole chain runs once more in one child for its total time and peak. The
 surfacing baselines (scipy's dense RBF, open3d screened Poisson) run in the
-same benchmark via :func:`spharm_mech.reconstruct.bench.benchmark_surfacing`
+same benchmark via :func:`spharm_mech.bench.surfacing.benchmark_surfacing`
 and are reported as ratios to our surfacing time.
 
-Targets (DESIGN/issue 3, this 2-core machine): surfacing ≤ 10 s,
+Targets (issue 3, this 2-core machine): surfacing ≤ 10 s,
 parameterisation ≤ 10 s, fit ≤ 2 s, whole from-points ≤ 25 s, peak ≤ 3 GB.
 """
 
 from __future__ import annotations
 
 import os
-import resource
 import tempfile
 import time
 from collections.abc import Callable
@@ -26,13 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
+from spharm_mech.bench.timing import peak_rss_mb
+
 #: Targets per stage (s) and for the peak resident memory (MB).
 TARGETS = {"surface": 10.0, "parameterize": 10.0, "fit": 2.0, "from_points": 25.0}
 PEAK_TARGET_MB = 3072.0
-
-
-def _rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
 
 
 def _load_points(geometry: str, dge: str | None):
@@ -55,7 +52,7 @@ def _stage_worker(stage: str, geometry: str, dge: str | None, work: str, lmax: i
     from spharm_mech.reconstruct import reconstruct_surface
 
     cloud = _load_points(geometry, dge)
-    out: dict = {"stage": stage, "import_rss_mb": _rss_mb()}
+    out: dict = {"stage": stage, "import_rss_mb": peak_rss_mb()}
     mesh_file, map_file = Path(work) / "mesh.npz", Path(work) / "map.npz"
     config = ReconstructConfig(lmax=lmax)
     t = time.perf_counter()
@@ -89,13 +86,13 @@ def _stage_worker(stage: str, geometry: str, dge: str | None, work: str, lmax: i
         out["wall_s"] = time.perf_counter() - t
         out["timings"] = result.timings
     elif stage == "baselines":
-        from spharm_mech.reconstruct.bench import benchmark_surfacing
+        from spharm_mech.bench.surfacing import benchmark_surfacing
 
         out.update(benchmark_surfacing(cloud.xyz))
         out["wall_s"] = time.perf_counter() - t
     else:
         raise ValueError(f"unknown stage {stage!r}")
-    out["peak_rss_mb"] = _rss_mb()
+    out["peak_rss_mb"] = peak_rss_mb()
     return out
 
 
@@ -122,7 +119,7 @@ def bench_from_points(
     lmax : int
     baselines : bool
         Also time scipy's dense RBF (extrapolated from a subset, see
-        :func:`~spharm_mech.reconstruct.bench.benchmark_surfacing`) and open3d
+        :func:`~spharm_mech.bench.surfacing.benchmark_surfacing`) and open3d
         Poisson, and print them as ratios to our surfacing.
     print_line : callable
         Receives one line per result.

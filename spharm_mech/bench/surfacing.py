@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
-import resource
 import time
 
 import numpy as np
 
+from spharm_mech.bench.timing import peak_rss_mb
 from spharm_mech.reconstruct.normals import estimate_normals
 from spharm_mech.reconstruct.rbf import off_surface_constraints
 from spharm_mech.reconstruct.surface import reconstruct_surface
 
-__all__ = ["benchmark_surfacing", "peak_rss_mb"]
-
-
-def peak_rss_mb() -> float:
-    """Peak resident memory of this process so far, MB (Linux ``ru_maxrss`` is in kB)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+__all__ = ["benchmark_surfacing"]
 
 
 def _dense_rbf(xyz: np.ndarray, normals: np.ndarray, offset: float, n_eval: int, seed: int):

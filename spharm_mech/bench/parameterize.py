@@ -4,7 +4,7 @@ Run as a script to time two synthetic BDTNP-sized egg shapes (20,480
 icosphere triangles; ~43,000 marching-cubes triangles) and any closed meshes
 given on the command line::
 
-    python -m spharm_mech.parameterize.bench [MESH.obj|MESH.ply ...]
+    python -m spharm_mech.bench.parameterize [MESH.obj|MESH.ply ...]
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import tracemalloc
 
 import numpy as np
 
-from ._geometry import FloatArray, IntArray
-from .spherical import parameterize_sphere
+from spharm_mech.parameterize import parameterize_sphere
+from spharm_mech.parameterize._geometry import FloatArray, IntArray
 
 
 def benchmark_parameterize(

@@ -33,7 +33,7 @@ icosphere mesh of
 the sum of its parts' medians, where the metrics part is ``compare_flow`` with
 ``n_boot = 0`` plus that bootstrap of every region.
 
-Run: ``spharm-mech bench --stage compare`` or ``python -m spharm_mech.analysis.bench [n_points]``.
+Run: ``spharm-mech bench --stage compare`` or ``python -m spharm_mech.bench.compare [n_points]``.
 """
 
 from __future__ import annotations
