@@ -2,7 +2,14 @@
 
 Output folder layout::
 
-    OUTDIR/activity.shp3             the shape with its activity map(s) as fields
+    OUTDIR/activity.shp3             the shape with its activity map(s) as SH fields, for
+                                     viewing (a binary map's SH series rings: not what the
+                                     solver used)
+    OUTDIR/reference.shp3            the undeformed shape the steps deform (after the sagittal
+                                     mirror projection when ``mirror``), with its fields
+    OUTDIR/solver_grid.npz           what the solver used on its quadrature grid: grid
+                                     definition, activity, C0 per γ step, stiffness scales,
+                                     material (keys: spharm_mech.mechanics.problem.SOLVER_GRID_KEYS)
     OUTDIR/stepNN_gammaG/shape.shp3  each γ step's shape (+ .json sidecar, whose
                                      ``simulation.mirror`` says whether the run started
                                      from the sagittal mirror projection of activity.shp3)
@@ -12,20 +19,30 @@ Output folder layout::
 A step that violates a constraint is written as ``shape_VIOLATED.shp3`` with
 its reasons in its summary, the top-level summary says ``failed`` and the
 command exits non-zero.
+
+Every step's energy can be rebuilt from the folder alone: ``ShellEnergy`` from
+``reference.shp3`` and ``solver_grid.npz`` (:func:`spharm_mech.mechanics.problem.load_problem`)
+evaluated at the step's ``shape.shp3``. :func:`staged_folder` gives the command line an
+all-or-nothing output folder.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
-from collections.abc import Callable
+import shutil
+import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 
 from spharm_mech.activity import activity_map
+from spharm_mech.errors import InputError
 from spharm_mech.io.shp3 import _atomic_write, read_shp3, write_shp3
 from spharm_mech.mechanics.config import load_simulation_config
+from spharm_mech.mechanics.problem import build_problem
 from spharm_mech.mechanics.simulate import ConstraintViolation, simulate, write_step
 
 PathLike = str | os.PathLike
@@ -44,30 +61,52 @@ def simulate_shape(
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
     grid = shape.grid()
-    maps = {}
-    activity = np.zeros((grid.n_theta, grid.n_phi))
-    for event in events:
-        result = activity_map(shape, event, grid=grid)
-        maps[event.field_name] = result
-        activity = activity + result.values_grid
-    activity = np.clip(activity, 0.0, 1.0)
+    maps = {event.field_name: activity_map(shape, event, grid=grid) for event in events}
+    # one map per event: the mechanics combines them with each event's own γ and λ
+    layers = np.stack([r.values_grid for r in maps.values()])
+    if len(maps) != len(events):
+        raise InputError(f"{config_path}: activity event names must be unique")
     with_maps = shape.with_fields({name: r.coeffs for name, r in maps.items()})
     with_maps.metadata["activity"] = {name: r.summary() for name, r in maps.items()}
+    # the SH series of each map is for viewing; the solver's exact grid values are in
+    # solver_grid.npz (a binary map's series rings to about [-0.15, 1.18])
+    with_maps.metadata["activity_fields"] = (
+        "SH projections of the activity maps, for viewing only; the simulation used the "
+        "grid values in solver_grid.npz (with reference.shp3)"
+    )
     write_shp3(with_maps, out / "activity.shp3")
+    # what the solver really used: built by the same public functions simulate() uses,
+    # and checked against each step's reported energy below
+    problem = build_problem(with_maps, layers, config, events)
+    problem.save(out / "solver_grid.npz")
+    reference = problem.reference.copy(
+        metadata={
+            **with_maps.metadata,
+            "simulation": {"mirror": bool(config.mirror), "role": "reference"},
+        }
+    )
+    reference.metadata.pop("activity_fields", None)
+    write_shp3(reference, out / "reference.shp3")
     # every step records what it deforms: with mirror on, the sagittal mirror projection
     # of activity.shp3 (spharm_mech.analysis.reference reads this)
     step_base = with_maps.copy(
         metadata={**with_maps.metadata, "simulation": {"mirror": bool(config.mirror)}}
     )
     steps: list[dict] = []
+    rebuilt: list[float] = []
 
     def on_step(report):
-        step_dir = write_step(report, step_base, out, len(steps))
+        index = len(steps)
+        step_dir = write_step(report, step_base, out, index)
         steps.append({**report.summary(), "folder": step_dir.name, "violations": report.violations})
+        # solver_grid.npz must be what the solver used: its energy at the step's solution
+        again = problem.energy(index)(report.coeffs, gradient=False).total
+        total = report.energy["total"]
+        rebuilt.append(abs(again - total) / max(abs(total), 1e-300))
 
     status, error = "ok", None
     try:
-        simulate(shape, activity, config, log=log, on_step=on_step)
+        simulate(shape, layers, config, log=log, on_step=on_step, events=events)
     except ConstraintViolation as exc:
         status, error = "failed", str(exc)
     summary = {
@@ -78,6 +117,41 @@ def simulate_shape(
         "mirror": bool(config.mirror),
         "events": [e.to_dict() for e in events],
         "steps": steps,
+        # largest relative difference between each step's energy and the one rebuilt from
+        # reference.shp3 + solver_grid.npz (rounding: ~1e-15)
+        "solver_grid_energy_mismatch": max(rebuilt, default=0.0),
     }
+    if summary["solver_grid_energy_mismatch"] > 1e-9:
+        (log or (lambda line: print(line, file=sys.stderr, flush=True)))(
+            "simulate: WARNING solver_grid.npz does not reproduce the step energies "
+            f"(relative mismatch {summary['solver_grid_energy_mismatch']:.1e})"
+        )
     _atomic_write(out / "summary.json", json.dumps(summary, indent=2, default=float) + "\n")
     return summary
+
+
+@contextlib.contextmanager
+def staged_folder(target: PathLike) -> Iterator[Path]:
+    """A temporary folder beside ``target`` that replaces it only if the block succeeds.
+
+    The work is written into ``.<name>.partial-<pid>`` in the same parent (same file
+    system, so the final rename is atomic). On success an existing ``target`` is moved
+    aside, the new folder renamed into place and the old one deleted; on any exception
+    (including Ctrl-C) the temporary folder is deleted and ``target`` is left as it was.
+    """
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.parent / f".{target.name}.partial-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = target.parent / f".{target.name}.old-{os.getpid()}"
+    if target.exists():
+        os.replace(target, old)
+    os.replace(tmp, target)
+    shutil.rmtree(old, ignore_errors=True)

@@ -14,6 +14,10 @@ for _scenario in SCENARIOS:
             config=f"results/{{sample}}/{_scenario}/simulation.yaml",
             activity=f"results/{{sample}}/{_scenario}/activity.shp3",
             activity_sidecar=f"results/{{sample}}/{_scenario}/activity.shp3.json",
+            # what the solver used: mirror-projected reference and the grid arrays
+            reference=f"results/{{sample}}/{_scenario}/reference.shp3",
+            reference_sidecar=f"results/{{sample}}/{_scenario}/reference.shp3.json",
+            solver_grid=f"results/{{sample}}/{_scenario}/solver_grid.npz",
             steps=expand(
                 "results/{{sample}}/{scenario}/{step}/{name}",
                 scenario=_scenario,

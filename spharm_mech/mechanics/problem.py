@@ -1,0 +1,351 @@
+"""What the solver really minimises: reference shape, grid, activity and C0 per γ step.
+
+:func:`build_problem` turns (shape, activity on the shape's default grid, config) into a
+:class:`MechanicsProblem`, the same way :func:`spharm_mech.mechanics.simulate.simulate`
+does before it starts solving: the reference is the sagittal mirror projection of the
+shape when ``config.mirror`` (:func:`~spharm_mech.surface.align.symmetrize`), the
+activity is clipped to [0, 1] and mirror-averaged on the grid, ``C_ref`` is taken from the
+reference's mean curvature over the active region, and C0 per γ step follows
+:func:`~spharm_mech.mechanics.simulate.preferred_curvature`.
+
+:meth:`MechanicsProblem.save` writes those arrays with their grid definition to a
+``solver_grid.npz`` (keys in :data:`SOLVER_GRID_KEYS`); together with the reference
+``.shp3`` it is enough to rebuild every step's :class:`ShellEnergy` without the run's
+inputs (:func:`load_problem`). The SH ``activity`` field of a run's ``activity.shp3`` is
+for viewing only: a binary map projected on SH rings (about [−0.15, 1.18]) and gives a
+6–10 % different bending energy.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spharm_mech.errors import InputError
+from spharm_mech.mechanics.energy import ShellEnergy, volume
+from spharm_mech.mechanics.material import Material
+from spharm_mech.mechanics.simulate import (
+    SimulationConfig,
+    combine_events,
+    mirror_grid_values,
+    preferred_curvature,
+)
+from spharm_mech.sh.transform import SHGrid
+from spharm_mech.surface.align import symmetrize
+from spharm_mech.surface.geometry import surface_geometry
+from spharm_mech.surface.shape import SHShape, default_grid
+
+#: Format tag stored in ``solver_grid.npz`` (bump when keys change meaning).
+SOLVER_GRID_FORMAT = "spharm-mech solver_grid v1"
+
+#: Keys of ``solver_grid.npz`` and what they hold (also written into the file as ``keys``).
+SOLVER_GRID_KEYS = {
+    "format": "format tag, " + SOLVER_GRID_FORMAT,
+    "theta": "(n_theta,) polar angles of the Gauss-Legendre nodes, radians, increasing",
+    "phi": "(n_phi,) azimuths 2*pi*k/n_phi, radians",
+    "weights": "(n_theta,) Gauss-Legendre weights in cos(theta) (sum 2)",
+    "n_theta": "number of theta nodes",
+    "n_phi": "number of phi nodes",
+    "lmax": "SH degree of the grid's transforms (= the reference's Lmax)",
+    "oversampling": "nodes per (Lmax+1) in theta the grid was sized with",
+    "activity": "(n_theta, n_phi) activity a in [0, 1] the solver used (union of the events)",
+    "layers": "(n_events, n_theta, n_phi) each event's map as used (clipped, mirrored)",
+    "reference_mean_curvature": "(n_theta, n_phi) H of the reference on the grid, 1/um",
+    "c_ref": "reference curvature C_ref, 1/um (before the events' gamma shares)",
+    "gammas": "(n_steps,) gamma of each step",
+    "preferred_curvature": "(n_steps, n_theta, n_phi) C0 of each step on the grid, 1/um",
+    "bending_scale": "(n_theta, n_phi) multiplier of k_b",
+    "stretch_scale": "(n_theta, n_phi) multiplier of mu and K",
+    "young_modulus": "E, Pa",
+    "poisson_ratio": "nu",
+    "thickness": "h, um",
+    "target_volume": "enclosed volume of the reference held fixed, um^3",
+    "curvature_mode": "'paper' or 'additive' (C0 formula)",
+    "mirror": "the reference is the sagittal mirror projection of the input",
+    "legacy_stiffness": "the original code's stiffness handling was used",
+    "stiffness_ratio": "lambda (bending stiffness ratio in the active region)",
+    "stretch_ratio": "lambda_s (in-plane stiffness ratio in the active region)",
+    "event_gamma_share": "(n_events,) gamma_e / gamma_last of each event (1: the step's gamma)",
+    "event_stiffness_ratio": "(n_events,) lambda_e of each event",
+    "keys": "(n_keys, 2) this table: key, description",
+}
+
+
+@dataclass(frozen=True)
+class MechanicsProblem:
+    """The exact inputs of the γ-step minimisations (arrays on ``grid``).
+
+    Attributes
+    ----------
+    reference : SHShape
+        Undeformed shape the steps deform (mirror projection when ``mirror``), µm.
+    grid : SHGrid
+        The solver's quadrature grid.
+    activity : (nθ, nφ) float
+        Activity in [0, 1] as used (the union of the events' maps; clipped, mirror-averaged
+        when ``mirror``).
+    layers : (E, nθ, nφ) float
+        Each event's map as used (clipped, mirror-averaged).
+    reference_mean_curvature : (nθ, nφ) float
+        H0 of the reference (1/µm).
+    c_ref : float
+        Reference curvature (1/µm).
+    gammas : (n_steps,) float
+    preferred_curvatures : (n_steps, nθ, nφ) float
+        C0 per step (1/µm).
+    bending_scale, stretch_scale : (nθ, nφ) float
+        Multipliers of k_b and of (μ, K).
+    material : Material
+    target_volume : float
+        Volume of the reference (µm³), held fixed by the solver.
+    curvature_mode : str
+    mirror, legacy_stiffness : bool
+    stiffness_ratio, stretch_ratio : float
+        The config's λ and λ_s.
+    event_gamma_share, event_stiffness_ratio : (E,) float
+        Each event's γ_e / γ_last (1: the step's γ) and λ_e.
+    """
+
+    reference: SHShape
+    grid: SHGrid
+    activity: NDArray[np.float64]
+    layers: NDArray[np.float64]
+    reference_mean_curvature: NDArray[np.float64]
+    c_ref: float
+    gammas: NDArray[np.float64]
+    preferred_curvatures: NDArray[np.float64]
+    bending_scale: NDArray[np.float64]
+    stretch_scale: NDArray[np.float64]
+    material: Material
+    target_volume: float
+    curvature_mode: str
+    mirror: bool
+    legacy_stiffness: bool
+    stiffness_ratio: float
+    stretch_ratio: float
+    event_gamma_share: NDArray[np.float64]
+    event_stiffness_ratio: NDArray[np.float64]
+
+    @property
+    def n_steps(self) -> int:
+        """Number of γ steps."""
+        return int(self.gammas.size)
+
+    def energy(self, step: int) -> ShellEnergy:
+        """The shell energy minimised at step ``step`` (index into :attr:`gammas`)."""
+        return ShellEnergy(
+            self.reference.coeffs,
+            self.material,
+            preferred_curvature=self.preferred_curvatures[step],
+            bending_scale=self.bending_scale,
+            stretch_scale=self.stretch_scale,
+            grid=self.grid,
+        )
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the arrays and the grid definition to ``path`` (``.npz``, atomically)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        grid = self.grid
+        data = {
+            "format": np.array(SOLVER_GRID_FORMAT),
+            "theta": grid.theta,
+            "phi": grid.phi,
+            "weights": grid.weights,
+            "n_theta": np.array(grid.n_theta),
+            "n_phi": np.array(grid.n_phi),
+            "lmax": np.array(grid.lmax),
+            "oversampling": np.array(float(grid.oversampling)),
+            "activity": self.activity,
+            "layers": self.layers,
+            "reference_mean_curvature": self.reference_mean_curvature,
+            "c_ref": np.array(self.c_ref),
+            "gammas": self.gammas,
+            "preferred_curvature": self.preferred_curvatures,
+            "bending_scale": self.bending_scale,
+            "stretch_scale": self.stretch_scale,
+            "young_modulus": np.array(self.material.young_modulus),
+            "poisson_ratio": np.array(self.material.poisson_ratio),
+            "thickness": np.array(self.material.thickness),
+            "target_volume": np.array(self.target_volume),
+            "curvature_mode": np.array(self.curvature_mode),
+            "mirror": np.array(self.mirror),
+            "legacy_stiffness": np.array(self.legacy_stiffness),
+            "stiffness_ratio": np.array(self.stiffness_ratio),
+            "stretch_ratio": np.array(self.stretch_ratio),
+            "event_gamma_share": self.event_gamma_share,
+            "event_stiffness_ratio": self.event_stiffness_ratio,
+            "keys": np.array(list(SOLVER_GRID_KEYS.items())),
+        }
+        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.npz")
+        np.savez(tmp, **data)  # uncompressed: exact float64, no pickles
+        os.replace(tmp, path)
+        return path
+
+
+def build_problem(
+    shape: SHShape,
+    activity: NDArray[np.float64],
+    config: SimulationConfig | None = None,
+    events: Sequence | None = None,
+) -> MechanicsProblem:
+    """The solver's inputs from a canonical shape, its activity map(s) and a config.
+
+    Parameters
+    ----------
+    shape : SHShape
+        Undeformed shape in the canonical frame (µm); fields are kept (and mirror-projected
+        with the coordinates when ``config.mirror``).
+    activity : (nθ, nφ) or (E, nθ, nφ) float
+        Activity on the shape's default grid (``shape.grid()``), one map or one per event;
+        any real values (clipped to [0, 1]).
+    config : SimulationConfig, optional
+    events : sequence, optional
+        One object per activity layer with ``gamma`` and ``stiffness_ratio`` attributes
+        (None: the step's γ and ``config.stiffness_ratio``), as for
+        :func:`~spharm_mech.mechanics.simulate.simulate`.
+
+    Returns
+    -------
+    MechanicsProblem
+    """
+    config = config or SimulationConfig()
+    reference = symmetrize(shape) if config.mirror else shape.copy()
+    grid = default_grid(reference.lmax)  # what ShellEnergy picks when given no grid
+    layers = np.clip(np.asarray(activity, dtype=float), 0.0, 1.0)
+    layers = layers[None] if layers.ndim == 2 else layers
+    if layers.ndim != 3 or layers.shape[1:] != (grid.n_theta, grid.n_phi):
+        raise ValueError(
+            f"activity must be on the {grid.n_theta}x{grid.n_phi} grid, got {layers.shape}"
+        )
+    events = list(events) if events is not None else [None] * len(layers)
+    if len(events) != len(layers):
+        raise ValueError(f"{len(layers)} activity maps but {len(events)} events")
+    if config.mirror:
+        layers = np.stack([mirror_grid_values(layer) for layer in layers])
+    gamma_last = float(config.gamma_steps[-1])
+    gamma_share = np.array(
+        [1.0 if getattr(e, "gamma", None) is None else float(e.gamma) / gamma_last for e in events]
+    )
+    stiffness = np.array(
+        [
+            config.stiffness_ratio
+            if getattr(e, "stiffness_ratio", None) is None
+            else float(e.stiffness_ratio)
+            for e in events
+        ]
+    )
+    activity, node_share, lam_minus_one = combine_events(layers, gamma_share, stiffness)
+    geometry = surface_geometry(reference.coeffs, grid)
+    h0 = geometry.mean_curvature
+    weights = geometry.area_weights
+    if config.reference_curvature is None:
+        active_area = float(np.sum(weights * activity))
+        c_ref = -float(np.sum(weights * activity * h0)) / max(active_area, 1e-300)
+    else:
+        c_ref = float(config.reference_curvature)
+    bending_scale = 1.0 + lam_minus_one
+    stretch_scale = 1.0 + activity * (config.stretch_ratio - 1.0)
+    if config.legacy_stiffness:
+        # the original: passive bending modulus μ (not k_b), term 16× Eq. 4, and λ on both
+        legacy_factor = 16.0 * config.material.shear_modulus / config.material.bending_modulus
+        bending_scale = bending_scale * legacy_factor
+        stretch_scale = 1.0 + lam_minus_one
+    # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
+    c_ref_grid = c_ref * node_share if np.any(gamma_share != 1.0) else c_ref
+    gammas = np.asarray(config.gamma_steps, dtype=float)
+    c0 = np.stack(
+        [preferred_curvature(h0, activity, g, c_ref_grid, config.curvature_mode) for g in gammas]
+    )
+    target = volume(reference.coeffs, grid, geometry.orientation, gradient=False)[0]
+    return MechanicsProblem(
+        reference=reference,
+        grid=grid,
+        activity=activity,
+        layers=layers,
+        reference_mean_curvature=h0,
+        c_ref=c_ref,
+        gammas=gammas,
+        preferred_curvatures=c0,
+        bending_scale=bending_scale,
+        stretch_scale=stretch_scale,
+        material=config.material,
+        target_volume=float(target),
+        curvature_mode=config.curvature_mode,
+        mirror=bool(config.mirror),
+        legacy_stiffness=bool(config.legacy_stiffness),
+        stiffness_ratio=float(config.stiffness_ratio),
+        stretch_ratio=float(config.stretch_ratio),
+        event_gamma_share=gamma_share,
+        event_stiffness_ratio=stiffness,
+    )
+
+
+def load_problem(
+    reference_path: str | os.PathLike, grid_path: str | os.PathLike
+) -> MechanicsProblem:
+    """A :class:`MechanicsProblem` from a run's ``reference.shp3`` and ``solver_grid.npz``.
+
+    The grid is rebuilt from (lmax, n_theta, n_phi) and checked against the stored nodes
+    and weights, so a file from a build with other quadrature rules is an error, not a
+    silently different energy.
+
+    Raises
+    ------
+    InputError
+        Missing keys, another format, or a grid that does not match the stored nodes.
+    """
+    from spharm_mech.io.shp3 import read_shp3
+
+    grid_path = Path(grid_path)
+    reference = read_shp3(reference_path)
+    try:
+        with np.load(grid_path, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{grid_path}: not a readable .npz ({exc})") from None
+    missing = sorted(set(SOLVER_GRID_KEYS) - set(data))
+    if missing:
+        raise InputError(f"{grid_path}: missing keys {missing}")
+    if str(data["format"]) != SOLVER_GRID_FORMAT:
+        raise InputError(
+            f"{grid_path}: format {str(data['format'])!r}, expected {SOLVER_GRID_FORMAT!r}"
+        )
+    lmax, n_theta, n_phi = (int(data[k]) for k in ("lmax", "n_theta", "n_phi"))
+    if lmax != reference.lmax:
+        raise InputError(f"{grid_path}: lmax {lmax} but {reference_path} has L={reference.lmax}")
+    grid = SHGrid(lmax, n_theta, n_phi, float(data["oversampling"]))
+    for key, have in (("theta", grid.theta), ("phi", grid.phi), ("weights", grid.weights)):
+        if data[key].shape != have.shape or not np.allclose(data[key], have, rtol=0, atol=1e-13):
+            raise InputError(f"{grid_path}: {key} differs from the {n_theta}x{n_phi} GL grid")
+    material = Material(
+        young_modulus=float(data["young_modulus"]),
+        poisson_ratio=float(data["poisson_ratio"]),
+        thickness=float(data["thickness"]),
+    )
+    return MechanicsProblem(
+        reference=reference,
+        grid=grid,
+        activity=data["activity"],
+        layers=data["layers"],
+        reference_mean_curvature=data["reference_mean_curvature"],
+        c_ref=float(data["c_ref"]),
+        gammas=data["gammas"],
+        preferred_curvatures=data["preferred_curvature"],
+        bending_scale=data["bending_scale"],
+        stretch_scale=data["stretch_scale"],
+        material=material,
+        target_volume=float(data["target_volume"]),
+        curvature_mode=str(data["curvature_mode"]),
+        mirror=bool(data["mirror"]),
+        legacy_stiffness=bool(data["legacy_stiffness"]),
+        stiffness_ratio=float(data["stiffness_ratio"]),
+        stretch_ratio=float(data["stretch_ratio"]),
+        event_gamma_share=data["event_gamma_share"],
+        event_stiffness_ratio=data["event_stiffness_ratio"],
+    )
