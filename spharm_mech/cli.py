@@ -156,9 +156,12 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from spharm_mech.stages.simulate import simulate_shape
+    from spharm_mech.stages.simulate import simulate_shape, staged_folder
 
-    summary = simulate_shape(args.shape, args.output, config_path=args.config)
+    # written beside the target and moved into place when complete: a crash or Ctrl-C
+    # leaves no partial folder and an existing result untouched
+    with staged_folder(args.output) as tmp:
+        summary = simulate_shape(args.shape, tmp, config_path=args.config)
     if summary["status"] != "ok":
         print(f"spharm-mech: error: {args.shape}: {summary['error']}", file=sys.stderr)
         return 3
