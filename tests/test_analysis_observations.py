@@ -54,14 +54,14 @@ def test_trackmate_with_header_rows(tmp_path):
     with pytest.warns(ObservationWarning, match="1 spots belong to no track"):
         df = read_tracks(path)
     assert len(df) == 5 and df["frame"].tolist() == [0, 1, 0, 1, 0]
-    assert df.loc[1, "x"] == 11.0 and df.loc[1, "t"] == 60.0
+    assert df.loc[1, "x"] == 11.0 and df.loc[1, "t"] == 1.0  # stated (sec) -> minutes
     with pytest.warns(ObservationWarning, match="1 tracks have a single time point"):
         obs = track_displacements(df, 0, 1, use_frames=True, minutes_per_unit=1.0)
     assert obs.track_id.tolist() == [0, 1]
     assert obs.displacement[0] == pytest.approx([1.0, 0.5, 0.0])
     assert obs.report["tracks_single_time_point"] == 1
-    # the same with times (seconds → minutes)
-    obs_t = track_displacements(df, 0.0, 60.0, minutes_per_unit=1 / 60)
+    # the same with times (read as minutes)
+    obs_t = track_displacements(df, 0.0, 1.0)
     assert obs_t.dt == pytest.approx(1.0)
 
 
@@ -96,7 +96,7 @@ def test_typed_and_text_reading_of_tracks_agree(tmp_path, monkeypatch):
     """Clean files are read as numbers by pandas' C reader; a file it cannot take
     (here a comment line above the header, a value that is not a number) goes
     through the text path, with the same table or the same one-line error."""
-    from spharm_mech.analysis import observations
+    from spharm_mech.io import tracks as observations
 
     clean, commented = tmp_path / "clean.csv", tmp_path / "commented.csv"
     clean.write_text(TRACKMATE)
@@ -105,7 +105,7 @@ def test_typed_and_text_reading_of_tracks_agree(tmp_path, monkeypatch):
         warnings.simplefilter("ignore", ObservationWarning)
         slow = read_tracks(commented)
         with monkeypatch.context() as m:
-            m.setattr(observations, "_read_tracks_text", None)  # must not be needed
+            m.setattr(observations, "_read_text", None)  # must not be needed
             fast = read_tracks(clean)
     pd.testing.assert_frame_equal(fast, slow)
     bad = tmp_path / "bad.csv"

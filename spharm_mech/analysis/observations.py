@@ -1,15 +1,8 @@
 """Observed tissue flow (tracked cells) and cell shapes (segmented cells), in the shape's frame.
 
-Tracks
-    A TrackMate *spots* CSV export (columns ``TRACK_ID, POSITION_X, POSITION_Y,
-    POSITION_Z`` and ``FRAME`` or ``POSITION_T``; the three label/short-label/unit
-    rows TrackMate writes under the header are recognised and skipped) or a
-    plain ``track_id,t,x,y,z`` CSV. An optional ``source`` column with the value
-    ``synthetic`` marks synthetic data, which every output then says.
-Cells
-    A CSV with ``x, y, z`` (centroid, µm) and either the three ellipsoid
-    semi-axis vectors ``axis1_x … axis3_z`` or the covariance
-    ``cov_xx, cov_xy, cov_xz, cov_yy, cov_yz, cov_zz``; an optional ``cell_id``.
+The readers live in :mod:`spharm_mech.io.tracks` (TrackMate CSV/TSV/XML, plain
+``track_id,t,x,y,z``, mapped tables; units converted to µm and minutes) and
+:mod:`spharm_mech.io.cells`; their names stay importable from here.
 
 Checks (one-line :class:`~spharm_mech.errors.InputError` or a warning with a
 count; nothing is dropped silently): missing columns, non-numeric rows, spots
@@ -23,7 +16,6 @@ from __future__ import annotations
 
 import json
 import os
-import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,225 +26,31 @@ from numpy.typing import NDArray
 
 from spharm_mech.analysis.flow import Projection, project_to_surface, projection_mesh
 from spharm_mech.errors import InputError
+from spharm_mech.io.cells import AXIS_COLUMNS, COV_COLUMNS, read_cells
+from spharm_mech.io.tracks import (
+    PLAIN_COLUMNS,
+    TRACKMATE_COLUMNS,
+    ObservationWarning,
+    _warn,
+    read_tracks,
+)
 from spharm_mech.surface.registration import RigidTransform, rigid_register
 from spharm_mech.surface.shape import SHShape, Triangulation
 
 PathLike = str | os.PathLike
+#: re-exported readers and names (they moved to spharm_mech.io)
+REEXPORTED = (
+    AXIS_COLUMNS,
+    COV_COLUMNS,
+    PLAIN_COLUMNS,
+    TRACKMATE_COLUMNS,
+    ObservationWarning,
+    read_cells,
+    read_tracks,
+)
 
-TRACKMATE_COLUMNS = ("TRACK_ID", "POSITION_X", "POSITION_Y", "POSITION_Z")
-PLAIN_COLUMNS = ("track_id", "t", "x", "y", "z")
-AXIS_COLUMNS = tuple(f"axis{i}_{c}" for i in (1, 2, 3) for c in "xyz")
-COV_COLUMNS = ("cov_xx", "cov_xy", "cov_xz", "cov_yy", "cov_yz", "cov_zz")
 #: Default distance (µm) beyond which a point is "far from the surface".
 DEFAULT_MAX_DISTANCE = 20.0
-
-
-class ObservationWarning(UserWarning):
-    """Something about the observations was unusual but could be handled (with a count)."""
-
-
-def _warn(message: str, log: Callable[[str], None] | None) -> None:
-    warnings.warn(message, ObservationWarning, stacklevel=3)
-    if log is not None:
-        log(f"warning: {message}")
-
-
-# -- reading ---------------------------------------------------------------------------
-def _read_text_csv(path: Path, **kwargs) -> pd.DataFrame:
-    """``path`` as a table of strings (nothing converted), or a one-line InputError."""
-    try:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, comment="#", **kwargs)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not a readable CSV ({str(exc).splitlines()[0]})") from None
-
-
-def _track_columns(path: Path, cols: Mapping[str, str]) -> tuple[dict[str, str], str]:
-    """Our column name → the file's, and the format (``TrackMate`` or ``plain``)."""
-    if all(c in cols for c in TRACKMATE_COLUMNS):
-        if "FRAME" not in cols and "POSITION_T" not in cols:
-            raise InputError(f"{path}: TrackMate spots file without FRAME or POSITION_T column")
-        mapping = {
-            "track_id": cols["TRACK_ID"],
-            "x": cols["POSITION_X"],
-            "y": cols["POSITION_Y"],
-            "z": cols["POSITION_Z"],
-        }
-        if "POSITION_T" in cols:
-            mapping["t"] = cols["POSITION_T"]
-        if "FRAME" in cols:
-            mapping["frame"] = cols["FRAME"]
-        return mapping, "TrackMate"
-    if all(c in cols for c in PLAIN_COLUMNS):
-        return {c: cols[c] for c in PLAIN_COLUMNS}, "plain"
-    raise InputError(
-        f"{path}: missing columns; need TrackMate {list(TRACKMATE_COLUMNS)} + FRAME/POSITION_T"
-        f" or plain {list(PLAIN_COLUMNS)}; found {list(cols)}"
-    )
-
-
-def _to_numeric(raw: pd.DataFrame, mapping: Mapping[str, str]) -> pd.DataFrame:
-    """The mapped string columns as numbers (NaN where a value is not a number)."""
-    return pd.DataFrame(
-        {k: pd.to_numeric(raw[v].str.strip(), errors="coerce") for k, v in mapping.items()}
-    )
-
-
-def _read_tracks_typed(
-    path: Path, mapping: Mapping[str, str], source: str | None, n_header: int
-) -> tuple[pd.DataFrame, pd.Series | None] | None:
-    """Fast path of :func:`read_tracks`: only the needed columns, parsed as floats by
-    pandas' C reader; None when that is not certain to read the file as the text path
-    would (a value that is not a number, comment or blank lines or quotes among the
-    lines above the data): the text path then reads it and reports the problem."""
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        top = [fh.readline() for _ in range(n_header + 1)]
-    if any(not line.strip() or "#" in line or '"' in line for line in top):
-        return None
-    names = list(mapping.values())
-    dtype: dict = dict.fromkeys(names, "float64")
-    if source is not None:
-        dtype[source] = str
-    try:
-        raw = pd.read_csv(
-            path,
-            usecols=[*names, *([source] if source is not None else [])],
-            dtype=dtype,
-            skiprows=range(1, n_header + 1),
-            comment="#",
-            engine="c",
-        )
-    except (ValueError, pd.errors.ParserError, UnicodeDecodeError):
-        return None
-    numeric = pd.DataFrame({k: raw[v] for k, v in mapping.items()})
-    return numeric, raw[source] if source is not None else None
-
-
-def _read_tracks_text(
-    path: Path, mapping: Mapping[str, str], source: str | None, n_header: int
-) -> tuple[pd.DataFrame, pd.Series | None]:
-    """Text path of :func:`read_tracks`: every value read as a string, then converted."""
-    raw = _read_text_csv(path).iloc[n_header:]
-    src = raw[source] if source is not None else None
-    return _to_numeric(raw, mapping), src
-
-
-def read_tracks(path: PathLike, *, log: Callable[[str], None] | None = None) -> pd.DataFrame:
-    """Read a TrackMate spots CSV or a plain ``track_id,t,x,y,z`` CSV.
-
-    Only the needed columns are read, as numbers by pandas' C reader; a file where
-    that fails (e.g. a value that is not a number) is read again as text, which finds
-    and reports the problem.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``track_id`` (int), ``t`` (float; TrackMate: ``POSITION_T``),
-        ``frame`` (int, TrackMate with ``FRAME`` only, else absent), ``x, y, z``
-        (float, file units), and ``source`` (``"synthetic"`` or ``"observed"``).
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such tracks file")
-    head = _read_text_csv(path, nrows=3)
-    cols = {c.strip(): c for c in head.columns}
-    mapping, kind = _track_columns(path, cols)
-    source = cols.get("source")
-    # TrackMate writes 3 rows (name, short name, unit) under the header: skip those at the top
-    n_header = 0
-    if kind == "TrackMate":
-        top_bad = ~_to_numeric(head, mapping)[["x", "y", "z"]].notna().all(axis=1).to_numpy()
-        while n_header < len(top_bad) and top_bad[n_header]:
-            n_header += 1
-    numeric, src = _read_tracks_typed(path, mapping, source, n_header) or _read_tracks_text(
-        path, mapping, source, n_header
-    )
-    coords_ok = numeric[["x", "y", "z"]].notna().all(axis=1)
-    if (~coords_ok).any():
-        rows = np.flatnonzero(~coords_ok.to_numpy())[:5] + 2 + n_header
-        raise InputError(
-            f"{path}: {int((~coords_ok).sum())} rows with non-numeric coordinates "
-            f"(first at lines {rows.tolist()})"
-        )
-    no_track = numeric["track_id"].isna()
-    if no_track.any():
-        _warn(f"{path}: {int(no_track.sum())} spots belong to no track; ignored", log)
-        numeric = numeric[~no_track]
-    time_cols = [c for c in ("t", "frame") if c in numeric]
-    for c in time_cols:
-        if numeric[c].isna().any():
-            raise InputError(f"{path}: {int(numeric[c].isna().sum())} rows with non-numeric {c}")
-    out = pd.DataFrame({"track_id": numeric["track_id"].to_numpy().astype(np.int64)})
-    for c in time_cols:
-        values = numeric[c].to_numpy()
-        out[c] = values.astype(np.int64) if c == "frame" else values.astype(float)
-    for c in "xyz":
-        out[c] = numeric[c].to_numpy().astype(float)
-    labels = pd.unique(src.dropna()) if src is not None else []
-    synthetic = any(str(v).strip().lower() == "synthetic" for v in labels)
-    out["source"] = "synthetic" if synthetic else "observed"
-    if len(out) == 0:
-        raise InputError(f"{path}: no spots with a track")
-    return out
-
-
-def read_cells(path: PathLike) -> tuple[pd.DataFrame, NDArray[np.float64]]:
-    """Read a segmented-cells CSV.
-
-    Returns
-    -------
-    table : pandas.DataFrame
-        ``cell_id, x, y, z, source``.
-    tensors : (N, 3, 3) float
-        Shape tensor per cell: ``Σ aᵢ aᵢᵀ`` of the semi-axis vectors, or the covariance.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such cells file")
-    try:
-        raw = pd.read_csv(path, comment="#")
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not a readable CSV ({str(exc).splitlines()[0]})") from None
-    raw.columns = [c.strip() for c in raw.columns]
-    missing = [c for c in "xyz" if c not in raw]
-    has_axes = all(c in raw for c in AXIS_COLUMNS)
-    has_cov = all(c in raw for c in COV_COLUMNS)
-    if missing or not (has_axes or has_cov):
-        raise InputError(
-            f"{path}: need columns x, y, z and either {list(AXIS_COLUMNS)} or {list(COV_COLUMNS)};"
-            f" found {list(raw.columns)}"
-        )
-    use = list("xyz") + list(AXIS_COLUMNS if has_axes else COV_COLUMNS)
-    values = raw[use].apply(pd.to_numeric, errors="coerce")
-    if values.isna().any().any():
-        bad = values.isna().any(axis=1)
-        raise InputError(f"{path}: {int(bad.sum())} cells with missing or non-numeric values")
-    v = values.to_numpy(float)
-    if has_axes:
-        axes = v[:, 3:].reshape(-1, 3, 3)  # (N, axis, xyz)
-        tensors = np.einsum("nai,naj->nij", axes, axes)
-    else:
-        xx, xy, xz, yy, yz, zz = v[:, 3:].T
-        tensors = np.stack(
-            [np.stack([xx, xy, xz], -1), np.stack([xy, yy, yz], -1), np.stack([xz, yz, zz], -1)],
-            axis=1,
-        )
-        eig = np.linalg.eigvalsh(tensors)
-        if (eig[:, 0] < -1e-9 * np.abs(eig).max(axis=1)).any():
-            n = int((eig[:, 0] < -1e-9 * np.abs(eig).max(axis=1)).sum())
-            raise InputError(f"{path}: {n} covariances are not positive semi-definite")
-    table = pd.DataFrame(
-        {
-            "cell_id": raw["cell_id"].to_numpy() if "cell_id" in raw else np.arange(len(raw)),
-            "x": v[:, 0],
-            "y": v[:, 1],
-            "z": v[:, 2],
-        }
-    )
-    src = raw["source"].astype(str).str.lower() if "source" in raw else None
-    table["source"] = "synthetic" if src is not None and (src == "synthetic").any() else "observed"
-    if len(table) == 0:
-        raise InputError(f"{path}: no cells")
-    return table, tensors
 
 
 def read_transform(path: PathLike) -> RigidTransform:
