@@ -123,11 +123,14 @@ class ActivityEvent:
         Band width in cells for ``"dorsal_band"``.
     nuclear_spacing : float
         Cell spacing (µm) used to turn ``band_cells`` into µm.
-    gamma : float
-        Preferred-curvature multiplier of the active region (carried for the
-        mechanics, unused here).
-    stiffness_ratio : float
-        Active/passive stiffness ratio (carried for the mechanics).
+    gamma : float, optional
+        This event's γ at the *last* γ step (the paper's "γ = 20 for VFI and
+        10 for the cephalic furrow"); earlier steps scale it like the steps'
+        γ (γ_e,i = gamma · γ_i / γ_last). None (default): the step's γ.
+        Read by the mechanics (:func:`spharm_mech.mechanics.simulate.simulate`).
+    stiffness_ratio : float, optional
+        This event's active/passive bending-stiffness ratio λ; None (default):
+        the simulation's ``stiffness_ratio``. Read by the mechanics.
     percentiles : (float, float)
         Area-weighted percentiles mapped to 0 and 1 when normalising genes;
         (0, 100) is plain min–max.
@@ -151,8 +154,8 @@ class ActivityEvent:
     target_fraction: float | None = None
     band_cells: float = 8.0
     nuclear_spacing: float = DEFAULT_NUCLEAR_SPACING
-    gamma: float = 20.0
-    stiffness_ratio: float = 20.0
+    gamma: float | None = None
+    stiffness_ratio: float | None = None
     percentiles: tuple[float, float] = (0.0, 100.0)
     rescale: bool = True
     edge: str = "cell"
@@ -181,6 +184,10 @@ class ActivityEvent:
             raise InputError(f"activity event {self.name!r}: edge must be 'cell' or 'sharp'")
         if self.band_cells <= 0 or self.nuclear_spacing <= 0:
             raise InputError(f"activity event {self.name!r}: band_cells and spacing must be > 0")
+        for key in ("gamma", "stiffness_ratio"):
+            value = getattr(self, key)
+            if value is not None and not float(value) > 0.0:
+                raise InputError(f"activity event {self.name!r}: {key} must be > 0, got {value}")
 
     @property
     def field_name(self) -> str:

@@ -10,6 +10,14 @@ Preferred curvature (units 1/µm, +1/R convention):
   magnitude of the blastoderm's own mean curvature over the active region.
 * ``curvature_mode="additive"`` (the original code): ``C0 = H0 + a · γ · C_ref``.
 
+Several events (maps a_e with their own γ_e and λ_e, e.g. the ventral and
+cephalic furrows of Fig. 2d) combine as weights w_e = a_e / max(1, Σ a_e), so
+that a = Σ w_e ∈ [0, 1]: C0 = (1 − a) H0 + γ C_ref Σ w_e g_e with
+g_e = γ_e / γ_last the event's share of the step's γ (1 when the event sets
+no γ), and λ → Σ w_e λ_e + (1 − a) in the bending scale below. One C_ref
+(from the union of the maps when ``reference_curvature`` is None) serves all
+events. A single event without its own γ, λ is exactly the one-map model.
+
 Outside the map C0 = H0 (plasticity of the passive tissue). The bending
 stiffness is ``k_b (1 + a (λ − 1))`` with λ the stiffness ratio; the in-plane
 moduli are scaled by ``1 + a (λ_s − 1)`` (λ_s = 1 by default). Passive tissue
@@ -26,7 +34,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -119,6 +127,40 @@ def preferred_curvature(
     return h0 + activity * gamma * c_ref
 
 
+def combine_events(
+    layers: NDArray[np.float64],
+    gamma_share: NDArray[np.float64],
+    stiffness: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Union map, per-node γ share and per-node λ of several activity maps.
+
+    Parameters
+    ----------
+    layers : (E, nθ, nφ) float
+        Per-event activity in [0, 1].
+    gamma_share : (E,) float
+        g_e = γ_e / γ_last of each event (1: the step's γ).
+    stiffness : (E,) float
+        λ_e of each event.
+
+    Returns
+    -------
+    activity : (nθ, nφ) float
+        a = min(Σ a_e, 1) (overlaps saturate as the one-map sum-and-clip did).
+    share : (nθ, nφ) float
+        Σ w_e g_e / a (1 where a = 0): multiplies C_ref node by node.
+    lam_minus_one : (nθ, nφ) float
+        Σ w_e (λ_e − 1): the bending scale is ``1 + lam_minus_one``.
+    """
+    total = layers.sum(axis=0)
+    weights = layers / np.maximum(total, 1.0)
+    activity = weights.sum(axis=0) if len(layers) > 1 else weights[0]
+    share_sum = np.tensordot(gamma_share, weights, axes=1)
+    share = np.divide(share_sum, activity, out=np.ones_like(activity), where=activity > 0)
+    lam_minus_one = np.tensordot(np.asarray(stiffness) - 1.0, weights, axes=1)
+    return activity, share, lam_minus_one
+
+
 def max_membrane_penetration(shape_coeffs, membrane: VitellineMembrane, level: int) -> float:
     """Largest distance (µm) of the shell outside the membrane, on a fine triangulation."""
     tri = SHShape(shape_coeffs).triangulate(level)
@@ -134,6 +176,7 @@ def simulate(
     log: Callable[[str], None] | None = None,
     on_step: Callable[[StepReport], None] | None = None,
     stop_on_violation: bool = True,
+    events: Sequence | None = None,
 ) -> list[StepReport]:
     """Run the γ steps on a canonical shape with an activity map.
 
@@ -141,8 +184,9 @@ def simulate(
     ----------
     shape : SHShape
         Undeformed shape in the canonical frame (µm).
-    activity : (nθ, nφ) float
-        Activity a ∈ [0, 1] on the shape's default grid.
+    activity : (nθ, nφ) or (E, nθ, nφ) float
+        Activity a ∈ [0, 1] on the shape's default grid, or one map per event
+        (then ``events`` gives their γ and λ).
     config : SimulationConfig
     log : callable, optional
         Progress lines (default: stderr).
@@ -152,6 +196,10 @@ def simulate(
         Raise at the first violating step (default). Otherwise run every step, each from
         the previous result, and raise after the last one (benchmarks compare unconverged
         runs step by step this way).
+    events : sequence, optional
+        One object per activity layer with ``gamma`` and ``stiffness_ratio`` attributes
+        (e.g. :class:`~spharm_mech.activity.ActivityEvent`), None meaning the step's γ
+        and ``config.stiffness_ratio`` (module docstring).
 
     Returns
     -------
@@ -165,13 +213,29 @@ def simulate(
     ref_coeffs = reference.coeffs
     probe = ShellEnergy(ref_coeffs, config.material)
     grid = probe.grid
-    activity = np.clip(np.asarray(activity, dtype=float), 0.0, 1.0)
-    if activity.shape != (grid.n_theta, grid.n_phi):
+    layers = np.clip(np.asarray(activity, dtype=float), 0.0, 1.0)
+    layers = layers[None] if layers.ndim == 2 else layers
+    if layers.shape[1:] != (grid.n_theta, grid.n_phi):
         raise ValueError(
-            f"activity must be on the {grid.n_theta}x{grid.n_phi} grid, got {activity.shape}"
+            f"activity must be on the {grid.n_theta}x{grid.n_phi} grid, got {layers.shape}"
         )
+    events = list(events) if events is not None else [None] * len(layers)
+    if len(events) != len(layers):
+        raise ValueError(f"{len(layers)} activity maps but {len(events)} events")
     if config.mirror:
-        activity = mirror_grid_values(activity)
+        layers = np.stack([mirror_grid_values(layer) for layer in layers])
+    gamma_last = float(config.gamma_steps[-1])
+    gamma_share = np.array(
+        [1.0 if getattr(e, "gamma", None) is None else float(e.gamma) / gamma_last for e in events]
+    )
+    stiffness = np.array(
+        [
+            config.stiffness_ratio if getattr(e, "stiffness_ratio", None) is None
+            else float(e.stiffness_ratio)
+            for e in events
+        ]
+    )
+    activity, gamma_node_share, lam_minus_one = combine_events(layers, gamma_share, stiffness)
     h0 = probe.reference.mean_curvature
     weights = probe.reference.area_weights
     if config.reference_curvature is None:
@@ -192,13 +256,16 @@ def simulate(
     start = free.base.copy()
     reports = []
     failures: list[str] = []
-    bending_scale = 1.0 + activity * (config.stiffness_ratio - 1.0)
+    bending_scale = 1.0 + lam_minus_one
     stretch_scale = 1.0 + activity * (config.stretch_ratio - 1.0)
     if config.legacy_stiffness:
         # the original: passive bending modulus μ (not k_b), term 16× Eq. 4, and λ on both
         legacy_factor = 16.0 * config.material.shear_modulus / config.material.bending_modulus
         bending_scale = bending_scale * legacy_factor
-        stretch_scale = 1.0 + activity * (config.stiffness_ratio - 1.0)
+        stretch_scale = 1.0 + lam_minus_one
+    if np.any(gamma_share != 1.0):
+        # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
+        c_ref = c_ref * gamma_node_share
     for gamma in config.gamma_steps:
         energy = ShellEnergy(
             ref_coeffs,

@@ -37,8 +37,14 @@ $defs:
       target_fraction: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 1}
       band_cells: {type: number, exclusiveMinimum: 0}
       nuclear_spacing: {type: number, exclusiveMinimum: 0}
-      gamma: {type: number}
-      stiffness_ratio: {type: number, exclusiveMinimum: 0}
+      gamma:
+        description: this event's gamma at the last gamma step (earlier steps in proportion); null = the step's gamma
+        type: [number, "null"]
+        exclusiveMinimum: 0
+      stiffness_ratio:
+        description: this event's bending-stiffness ratio (lambda); null = simulation.stiffness_ratio
+        type: [number, "null"]
+        exclusiveMinimum: 0
       percentiles:
         type: array
         minItems: 2
