@@ -55,6 +55,7 @@ from spharm_mech.analysis.regions import embryo_coordinates, regions_from_config
 from spharm_mech.analysis.strain import strain_at
 from spharm_mech.io.shp3 import read_shp3
 from spharm_mech.io.tables import write_csv
+from spharm_mech.io.tracks import check_tracks_for_comparison, frame_minutes, track_info
 
 if TYPE_CHECKING:
     from spharm_mech.analysis.compare import FlowComparison
@@ -171,6 +172,10 @@ def compare_tracks(
     seed: int = 0,
     figures: bool = True,
     mirror: bool | None = None,
+    columns: str | Mapping[str, str] | None = None,
+    scale: float | Sequence[float] | str | None = None,
+    time_scale: float | None = None,
+    allow_2d: bool = False,
     log: Callable[[str], None] | None = None,
     timings: MutableMapping[str, float] | None = None,
 ) -> pd.DataFrame:
@@ -181,6 +186,12 @@ def compare_tracks(
     ``compute`` (displacements, projection mesh, registration and projection, the
     predicted flow, metrics and bootstraps), ``write_tables`` (metrics.csv, points.csv,
     report.json) and ``figures`` (all PNGs, with the interpolated observed flow).
+
+    ``columns``, ``scale`` (µm per unit), ``time_scale`` (minutes per unit; the same as
+    ``minutes_per_unit``, which it overrides) are passed to
+    :func:`~spharm_mech.io.tracks.read_tracks`: the tracks are in µm and minutes, and
+    ``t0``, ``t1`` are minutes (or frames). Unknown or pixel units and 2D tracks (unless
+    ``allow_2d``) are refused (:func:`~spharm_mech.io.tracks.check_tracks_for_comparison`).
     """
     log = _log(log)
     regs = _regions(regions)
@@ -192,7 +203,20 @@ def compare_tracks(
             reference, deformed, ref_info = read_simulation_pair(
                 reference_path, deformed_path, mirror, log
             )
-            tracks = read_tracks(tracks_path, log=log)
+            tscale = time_scale if time_scale is not None else minutes_per_unit
+            # comparing frames: a given time scale is minutes per frame, not per t unit
+            tracks = read_tracks(
+                tracks_path,
+                columns=columns,
+                scale=scale,
+                time_scale=None if use_frames else tscale,
+                log=log,
+            )
+            frames = "t" not in tracks if use_frames is None else bool(use_frames)
+            check_tracks_for_comparison(
+                tracks, str(tracks_path), use_frames=frames, allow_2d=allow_2d
+            )
+            per_frame = tscale if use_frames and tscale is not None else frame_minutes(tracks)
             transform = read_transform(transform_path) if transform_path else None
         with _timed(timings, "compute"):
             observed = track_displacements(
@@ -200,7 +224,7 @@ def compare_tracks(
                 t0,
                 t1,
                 use_frames=use_frames,
-                minutes_per_unit=minutes_per_unit,
+                minutes_per_unit=per_frame if frames else 1.0,  # t is in minutes
                 where=str(tracks_path),
                 log=log,
             )
@@ -234,6 +258,7 @@ def compare_tracks(
             **ref_info,
             "deformed": str(deformed_path),
             "tracks": str(tracks_path),
+            "tracks_read": track_info(tracks),
             "t0": t0,
             "t1": t1,
             "dt_obs_min": observed.dt,
