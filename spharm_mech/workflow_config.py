@@ -17,6 +17,7 @@ repeats them so that ``snakemake.utils.validate`` can fill them in, and
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -169,6 +170,23 @@ def check_scenarios(config: Mapping, samples: list[dict]) -> None:
                         )
 
 
+def check_finite(value, key: str = "config") -> None:
+    """Refuse a NaN or infinite number anywhere in a (nested) config; the message names the key.
+
+    JSON Schema's ``type: number`` and its bounds accept NaN (every comparison with
+    NaN is false), so ``gamma_steps: [.nan]`` would pass ``validate`` and fail much
+    later as a missing ``step00_gammanan`` file.
+    """
+    if isinstance(value, float) and not math.isfinite(value):
+        raise WorkflowConfigError(f"{key}: must be a finite number, got {value!r}")
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            check_finite(v, f"{key}.{k}" if key else str(k))
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            check_finite(v, f"{key}[{i}]")
+
+
 def step_folders(gamma_steps: Iterable[float]) -> list[str]:
     """Folder names the simulate stage writes per γ step (``step00_gamma2`` ...)."""
     return [f"step{i:02d}_gamma{float(g):g}" for i, g in enumerate(gamma_steps)]
@@ -179,6 +197,7 @@ __all__ = [
     "SYNTHETIC",
     "SYNTHETIC_GENES",
     "WorkflowConfigError",
+    "check_finite",
     "check_samples",
     "check_scenarios",
     "event_genes",

@@ -114,7 +114,9 @@ def figure_flow(
     """
     speeds = [np.nanmax(np.linalg.norm(v, axis=1)) for _, v in fields]
     vmax = float(np.nanmax(speeds)) or 1.0
-    extent = float(np.ptp(positions[:, 0]))
+    # a single point (one usable track) has no extent: fall back to its distance from the
+    # centre, the embryo's half-length scale in the canonical frame
+    extent = float(np.ptp(positions[:, 0])) or float(np.abs(positions).max()) or 1.0
     scale = vmax / (0.04 * extent)  # the fastest arrow is 4 % of the embryo length
     fig, axes = plt.subplots(
         len(fields), len(views), figsize=(6 * len(views), 2.8 * len(fields)), squeeze=False

@@ -37,6 +37,7 @@ from spharm_mech import __version__
 from spharm_mech.conventions import LENGTH_UNIT, SH_NORMALISATION
 from spharm_mech.errors import InputError
 from spharm_mech.sh.basis import degree_order
+from spharm_mech.surface.checks import check_geometry
 from spharm_mech.surface.shape import SHShape
 
 
@@ -65,12 +66,15 @@ def _header_value(path: Path, line_no: int, line: str, key: str) -> int:
     return number
 
 
-def read_shp3(path: str | os.PathLike) -> SHShape:
+def read_shp3(path: str | os.PathLike, *, check: bool = True) -> SHShape:
     """Read a ``.shp3`` file (and its JSON sidecar, if present).
 
     Parameters
     ----------
     path : path-like
+    check : bool
+        Refuse degenerate geometry (zero or non-finite area or volume, undefined
+        normals: :func:`spharm_mech.surface.checks.check_geometry`).
 
     Returns
     -------
@@ -83,8 +87,12 @@ def read_shp3(path: str | os.PathLike) -> SHShape:
     ShapeFileError
         Missing file, bad header, wrong counts, non-numeric or non-finite values;
         the message names the file and line.
+    InputError
+        Degenerate geometry (with ``check``).
     """
     path = Path(path)
+    if path.is_dir():
+        raise ShapeFileError(f"{path}: is a directory, not a .shp3 shape file")
     if not path.is_file():
         raise ShapeFileError(f"{path}: no such shape file")
     try:
@@ -141,7 +149,10 @@ def read_shp3(path: str | os.PathLike) -> SHShape:
     data = np.array(rows) * condon_shortley_signs(lmax)[:, None]
     fields = {tag: data[:, 3 + i] for i, tag in enumerate(tags[3:])}
     metadata = read_sidecar(path) or {"source_convention": "original SPHARM-MECH .shp3"}
-    return SHShape(data[:, :3], fields, metadata)
+    shape = SHShape(data[:, :3], fields, metadata)
+    if check:
+        check_geometry(shape, str(path))
+    return shape
 
 
 def _is_float(text: str) -> bool:

@@ -9,6 +9,7 @@ One place for the defaults: :class:`~spharm_mech.mechanics.simulate.SimulationCo
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -42,7 +43,15 @@ def simulation_from_dict(
     nested mappings and ``events`` as a list of :class:`ActivityEvent` mappings.
     """
     data = dict(data or {})
-    events_data = data.pop("events", None) or list(DEFAULT_EVENTS)
+    events_data = data.pop("events", None)
+    if events_data is None:  # key absent (or null): the paper's default event
+        events_data = list(DEFAULT_EVENTS)
+    elif not isinstance(events_data, list | tuple) or not events_data:
+        # as the workflow schema: an empty list must not silently run the default event
+        raise InputError(
+            f"{where}: events must be a non-empty list of events (omit the key for the "
+            f"default dorsal-band event), got {events_data!r}"
+        )
     material = _build(Material, data.pop("material", {}) or {}, f"{where}: material")
     solver = _build(SolverSettings, data.pop("solver", {}) or {}, f"{where}: solver")
     if "gamma_steps" in data:
@@ -54,9 +63,92 @@ def simulation_from_dict(
             raise InputError(
                 f"{where}: gamma_steps must be a list of numbers, got {data['gamma_steps']!r}"
             ) from None
+    _check_values(data, _CONFIG_RULES, where)
     config = _build(SimulationConfig, {**data, "material": material, "solver": solver}, where)
-    events = [ActivityEvent.from_dict(e) for e in events_data]
+    _check_values(dataclasses.asdict(material), {}, f"{where}: material")
+    _check_values(dataclasses.asdict(solver), _SOLVER_RULES, f"{where}: solver")
+    events = []
+    for i, e in enumerate(events_data):
+        if isinstance(e, Mapping):
+            _check_values(e, {}, f"{where}: events[{i}]")
+        events.append(ActivityEvent.from_dict(e))
     return config, events
+
+
+#: Range rules of the keys (those of workflow/schemas/config.schema.yaml): kind, bound.
+#: "gt"/"ge": a number > or >= the bound; "int": an integer >= the bound; "int?": or null.
+_CONFIG_RULES: dict[str, tuple[str, float]] = {
+    "gamma_steps": ("gt", 0.0),
+    "stiffness_ratio": ("gt", 0.0),
+    "stretch_ratio": ("gt", 0.0),
+    "membrane_gap": ("ge", 0.0),
+    "lmax_fit": ("int?", 1),
+    "intersection_level": ("int", 2),
+    "membrane_level": ("int", 2),
+    "volume_tolerance": ("gt", 0.0),
+    "membrane_tolerance": ("ge", 0.0),
+}
+_SOLVER_RULES: dict[str, tuple[str, float]] = {
+    "ftol_rel": ("gt", 0.0),
+    "xtol_rel": ("gt", 0.0),
+    "volume_tolerance": ("gt", 0.0),
+    "max_evaluations": ("int", 1),
+    "max_time": ("gt", 0.0),
+    "progress_interval": ("ge", 0.0),
+    "restarts": ("int", 0),
+}
+#: NLopt local methods the solver supports (SolverSettings.algorithm).
+ALGORITHMS = ("LD_LBFGS", "LD_MMA", "LD_CCSAQ", "LN_SBPLX")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _non_finite(value, key: str):
+    """The first (key path, value) in a nested value that is a NaN or infinite number."""
+    if _is_number(value) and not math.isfinite(value):
+        return key, value
+    if isinstance(value, Mapping):
+        items = ((f"{key}.{k}", v) for k, v in value.items())
+    elif isinstance(value, list | tuple):
+        items = ((f"{key}[{i}]", v) for i, v in enumerate(value))
+    else:
+        return None
+    for sub_key, sub in items:
+        found = _non_finite(sub, sub_key)
+        if found:
+            return found
+    return None
+
+
+def _check_values(data: Mapping, rules: Mapping[str, tuple[str, float]], where: str) -> None:
+    """One-line InputError for a NaN/inf anywhere, an out-of-range key, an unknown algorithm.
+
+    NaN compares false with everything, so the dataclasses' own range checks let it
+    through and it surfaces as a solver failure much later; refuse it here.
+    """
+    for key, value in data.items():
+        found = _non_finite(value, str(key))
+        if found:
+            raise InputError(f"{where}: {found[0]} must be a finite number, got {found[1]!r}")
+        if key == "algorithm" and value not in ALGORITHMS:
+            raise InputError(f"{where}: algorithm {value!r} is not one of {', '.join(ALGORITHMS)}")
+        if key not in rules:
+            continue
+        kind, bound = rules[key]
+        if kind == "int?" and value is None:
+            continue
+        values = value if isinstance(value, list | tuple) else [value]
+        for v in values:
+            if kind.startswith("int"):
+                ok = isinstance(v, int) and not isinstance(v, bool) and v >= bound
+                need = f"an integer >= {bound}"
+            else:
+                ok = _is_number(v) and (v > bound if kind == "gt" else v >= bound)
+                need = f"a number {'>' if kind == 'gt' else '>='} {bound:g}"
+            if not ok:
+                raise InputError(f"{where}: {key} must be {need}, got {value!r}")
 
 
 def load_simulation_config(path: str | Path | None) -> tuple[SimulationConfig, list[ActivityEvent]]:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import numbers
 import os
 import time
 import warnings
@@ -53,6 +54,7 @@ from spharm_mech.analysis.observations import (
 from spharm_mech.analysis.reference import read_simulation_pair
 from spharm_mech.analysis.regions import embryo_coordinates, regions_from_config
 from spharm_mech.analysis.strain import strain_at
+from spharm_mech.errors import InputError
 from spharm_mech.io.shp3 import read_shp3
 from spharm_mech.io.tables import write_csv
 from spharm_mech.io.tracks import check_tracks_for_comparison, frame_minutes, track_info
@@ -154,6 +156,43 @@ def _regions(regions: Sequence[Mapping] | PathLike | None):
     return regions_from_config(data.get("regions") if isinstance(data, Mapping) else data)
 
 
+def _check_comparison_parameters(
+    *,
+    max_distance: float,
+    n_boot: int,
+    t0: float | None = None,
+    t1: float | None = None,
+    minutes_per_unit: float | None = None,
+    dt_sim: float | None = None,
+) -> None:
+    """One-line InputError for parameters that would give NaN or meaningless metrics.
+
+    Checked before any file is read or folder made, so a bad option leaves nothing behind.
+    Names are the keyword (workflow ``compare:`` key) with the command-line option.
+    """
+
+    def bad(key: str, value, need: str) -> InputError:
+        option = "--" + key.replace("_", "-")
+        return InputError(f"{key} ({option}) must be {need}, got {value!r}")
+
+    for key, value in (("t0", t0), ("t1", t1)):
+        if value is not None and not np.isfinite(value):
+            raise bad(key, value, "a finite number")
+    if t0 is not None and t1 is not None and not t1 > t0:
+        raise InputError(
+            f"t1 (--t1) = {t1:g} must be after t0 (--t0) = {t0:g}: the flow runs from t0 to t1"
+        )
+    for key, value, optional in (
+        ("minutes_per_unit", minutes_per_unit, True),
+        ("dt_sim", dt_sim, True),
+        ("max_distance", max_distance, False),
+    ):
+        if (value is not None or not optional) and not 0 < float(value) < np.inf:
+            raise bad(key, value, "a finite number > 0")
+    if isinstance(n_boot, bool) or not isinstance(n_boot, numbers.Integral) or n_boot < 0:
+        raise bad("n_boot", n_boot, "an integer >= 0")
+
+
 def compare_tracks(
     reference_path: PathLike,
     deformed_path: PathLike,
@@ -194,6 +233,14 @@ def compare_tracks(
     ``allow_2d``) are refused (:func:`~spharm_mech.io.tracks.check_tracks_for_comparison`).
     """
     log = _log(log)
+    _check_comparison_parameters(
+        max_distance=max_distance,
+        n_boot=n_boot,
+        t0=t0,
+        t1=t1,
+        minutes_per_unit=minutes_per_unit,
+        dt_sim=dt_sim,
+    )
     regs = _regions(regions)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -341,6 +388,7 @@ def compare_cells(
     from spharm_mech.analysis.plots import figure_anisotropy
 
     log = _log(log)
+    _check_comparison_parameters(max_distance=max_distance, n_boot=n_boot)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with warnings.catch_warnings(record=True) as caught:

@@ -36,6 +36,10 @@ if isinstance(config.get("scenarios"), dict):
         k: v for k, v in config["scenarios"].items() if v is not None
     }
 validate(config, "../schemas/config.schema.yaml")
+try:  # the schema's number bounds let NaN through (every comparison with NaN is false)
+    wc.check_finite(config, "")
+except wc.WorkflowConfigError as _exc:
+    _fail(str(_exc))
 
 SAMPLES_FILE = _find(config["samples"])
 if not os.path.isfile(SAMPLES_FILE):

@@ -82,8 +82,10 @@ def run_script(
     smk = namespace.get("snakemake")
     if smk is not None:
         set_threads(smk.threads)
-        with logged(smk.log[0] if len(smk.log) else None) as log:
-            from_snakemake(smk, log)
+        log_path = smk.log[0] if len(smk.log) else None
+        with logged(log_path) as log:
+            error = _input_error(log_path, from_snakemake, smk, log)
+        _exit_on(error)
         return
     parser = argparse.ArgumentParser(
         description=description, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -94,7 +96,33 @@ def run_script(
     args = parser.parse_args()
     set_threads(args.threads)
     with logged(args.log) as log:
-        from_args(args, log)
+        error = _input_error(args.log, from_args, args, log)
+    _exit_on(error)
+
+
+def _input_error(log_path: str | None, func: Callable, *args) -> str | None:
+    """Run ``func(*args)``; bad input (InputError) becomes its one-line message (also logged).
+
+    A traceback says nothing more than the message for bad input, and Snakemake would
+    print it twice (log and console).
+    """
+    from spharm_mech.errors import InputError
+
+    try:
+        func(*args)
+    except InputError as exc:
+        message = f"spharm-mech: error: {exc}"
+        if log_path is not None:
+            print(message, file=sys.stderr, flush=True)  # stderr is the log here
+        return message
+    return None
+
+
+def _exit_on(message: str | None) -> None:
+    """Exit with status 2 and the message on the console, as the command line does."""
+    if message is not None:
+        print(message, file=sys.stderr, flush=True)
+        sys.exit(2)
 
 
 def mirror_param(params: dict) -> bool | None:
