@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -19,11 +20,39 @@ def _cmd_measure(args: argparse.Namespace) -> int:
     from spharm_mech.io.shp3 import read_shp3
 
     shape = read_shp3(args.shape)
-    grid = shape.grid(args.oversampling) if args.oversampling else None
-    result = {"file": str(args.shape), **shape.measure(grid)}
-    if args.json:
-        print(json.dumps(result))
+    if args.fixed_grid:
+        grid = shape.grid(args.oversampling)
+        quadrature = {"n_theta": grid.n_theta, "n_phi": grid.n_phi}
+        quadrature.update(oversampling=float(grid.oversampling), converged=None)
+        result = {"file": str(args.shape), **shape.measure(grid), "quadrature": quadrature}
     else:
+        # refine the grid until the measures stop changing (or say why they did not)
+        result = {
+            "file": str(args.shape),
+            **shape.measure_converged(
+                rtol=args.tolerance, oversampling=args.oversampling, max_theta=args.max_theta
+            ),
+        }
+        if not result["quadrature"]["converged"]:
+            reason = result["quadrature"]["reason"]
+            print(f"spharm-mech: warning: {args.shape}: {reason}", file=sys.stderr)
+    if args.json:
+        # valid JSON always: null where a value is undefined, never a bare NaN
+        def safe(v):
+            if isinstance(v, dict):
+                return {k: safe(x) for k, x in v.items()}
+            if isinstance(v, list):
+                return [safe(x) for x in v]
+            return None if isinstance(v, float) and not math.isfinite(v) else v
+
+        print(json.dumps(safe(result), allow_nan=False))
+    else:
+        q = result.pop("quadrature")
+        result["grid"] = f"{q['n_theta']} x {q['n_phi']} (oversampling {q['oversampling']:g})"
+        if q["converged"] is not None:
+            result["converged"] = (
+                f"{q['converged']} (change {q['change']:.1e}, tolerance {q['tolerance']:g})"
+            )
         width = max(len(k) for k in result)
         for key, value in result.items():
             shown = ", ".join(value) if isinstance(value, list) else value
@@ -221,6 +250,7 @@ def _cmd_compare_cells(args: argparse.Namespace) -> int:
         n_boot=args.n_boot,
         seed=args.seed,
         mirror=args.mirror,
+        log=_to_stderr,
     )
     print(f"anisotropy comparison: {args.output}")
     return 0

@@ -186,3 +186,169 @@ def surface_geometry(coeffs: NDArray[np.float64], grid: SHGrid) -> SurfaceGeomet
         area_weights=local["area_element"] * grid.parameter_weights,
         **local,
     )
+
+
+#: Measures :func:`converged_measures` checks, with the scale each change is relative to.
+CONVERGED_KEYS = (
+    "area",
+    "volume",
+    "mean_curvature_integral",
+    "mean_curvature_squared_integral",
+    "total_gaussian_curvature",
+)
+#: Default relative tolerance between successive grids.
+CONVERGENCE_RTOL = 1e-10
+#: Default cap on the θ nodes of the refinement (1024 × 2048 nodes, ~0.3 GB at L = 36).
+MAX_THETA_NODES = 1024
+
+
+@dataclass(frozen=True)
+class ConvergedMeasures:
+    """Integral measures on the first grid where they stopped changing.
+
+    Attributes
+    ----------
+    measures : dict
+        :meth:`SurfaceGeometry.measures` on the final grid.
+    grid : SHGrid
+        The final grid.
+    converged : bool
+        True if every measure of :data:`CONVERGED_KEYS` changed by at most ``rtol``
+        (relative; ∮K/4π and ∮H² against their scales, see :func:`converged_measures`)
+        between the last two grids.
+    change : float
+        Largest of those relative changes between the last two grids (NaN after one grid).
+    tolerance : float
+    history : list of dict
+        Per grid: ``n_theta``, ``n_phi``, ``oversampling``, ``change`` (vs the previous).
+    reason : str
+        Why it did not converge ("" when it did).
+    """
+
+    measures: dict[str, float]
+    grid: SHGrid
+    converged: bool
+    change: float
+    tolerance: float
+    history: list[dict]
+    reason: str = ""
+
+    def quadrature(self) -> dict:
+        """JSON-ready description of the grid used and of the refinement."""
+        out = {
+            "n_theta": self.grid.n_theta,
+            "n_phi": self.grid.n_phi,
+            "oversampling": float(self.grid.oversampling),
+            "converged": self.converged,
+            "tolerance": self.tolerance,
+            "change": self.change,
+            "grids": [dict(h) for h in self.history],
+        }
+        if self.reason:
+            out["reason"] = self.reason
+        return out
+
+
+def _relative_changes(new: dict, old: dict) -> dict[str, float]:
+    """Relative change of each checked measure; scales keep near-zero ones meaningful.
+
+    ∮H dA against sqrt(4π A) (its value on a sphere of that area), ∮H² dA against 4π (its
+    lower bound on any closed surface), ∮K dA/4π absolutely (it is 1 for genus 0).
+    """
+    area = max(abs(new["area"]), 1e-300)
+    scales = {
+        "area": area,
+        "volume": max(abs(new["volume"]), 1e-300),
+        "mean_curvature_integral": max(
+            abs(new["mean_curvature_integral"]), np.sqrt(4 * np.pi * area)
+        ),
+        "mean_curvature_squared_integral": max(
+            abs(new["mean_curvature_squared_integral"]), 4 * np.pi
+        ),
+        "total_gaussian_curvature": 1.0,
+    }
+    return {k: abs(new[k] - old[k]) / scales[k] for k in CONVERGED_KEYS}
+
+
+def converged_measures(
+    coeffs: NDArray[np.float64],
+    lmax: int,
+    *,
+    rtol: float = CONVERGENCE_RTOL,
+    oversampling: float | None = None,
+    max_theta: int = MAX_THETA_NODES,
+) -> ConvergedMeasures:
+    """Integral measures on a quadrature grid refined until they are converged.
+
+    Starts on the default grid (``oversampling`` 3, at least 48 θ nodes) and doubles the
+    oversampling (θ and φ nodes) until area, volume, ∮H dA, ∮H² dA and ∮K dA/4π change by
+    at most ``rtol`` between successive grids. The Gauss–Legendre error falls
+    exponentially with the nodes for these smooth integrands, so the change between two
+    grids bounds the error of the coarser; the result of the finer is returned. A shape
+    with detail much finer than its degree suggests (a flat rim, or a parameterisation that
+    is nearly singular, area element close to zero, as in a deep fold squeezed into few
+    nodes) needs many nodes; past ``max_theta`` the function stops and says so.
+
+    Parameters
+    ----------
+    coeffs : ((Lmax+1)², 3) float
+        Coordinate coefficients (any length unit).
+    lmax : int
+        Degree of the series.
+    rtol : float
+        Tolerance between successive grids (relative; see :func:`_relative_changes`).
+    oversampling : float, optional
+        Starting θ nodes per (Lmax+1) (default
+        :data:`~spharm_mech.sh.transform.DEFAULT_OVERSAMPLING`).
+    max_theta : int
+        Largest number of θ nodes tried.
+
+    Returns
+    -------
+    ConvergedMeasures
+    """
+    import scipy.fft
+
+    from spharm_mech.sh.transform import DEFAULT_OVERSAMPLING
+
+    grid = SHGrid(lmax, oversampling=float(oversampling or DEFAULT_OVERSAMPLING))
+    history: list[dict] = []
+    previous, change, worst = None, float("nan"), ""
+    while True:
+        with np.errstate(all="ignore"):
+            measures = surface_geometry(coeffs, grid).measures()
+        entry = {"n_theta": grid.n_theta, "n_phi": grid.n_phi, "oversampling": grid.oversampling}
+        history.append(entry)
+        if not all(np.isfinite(measures[k]) for k in CONVERGED_KEYS):
+            entry["change"] = float("nan")
+            reason = (
+                f"non-finite measures on the {grid.n_theta}x{grid.n_phi} grid: the surface is "
+                "degenerate (zero area element at a node)"
+            )
+            return ConvergedMeasures(measures, grid, False, float("nan"), rtol, history, reason)
+        if previous is not None:
+            changes = _relative_changes(measures, previous)
+            worst = max(changes, key=changes.get)
+            change = changes[worst]
+        entry["change"] = change
+        if previous is not None and change <= rtol:
+            return ConvergedMeasures(measures, grid, True, change, rtol, history)
+        n_next = 2 * grid.n_theta  # doubling θ (and φ) nodes
+        if n_next > max_theta:
+            if previous is None:
+                reason = f"the cap of {max_theta} theta nodes leaves no finer grid to compare with"
+            else:
+                reason = (
+                    f"not converged to {rtol:g} with {grid.n_theta} theta nodes (cap "
+                    f"{max_theta}): {worst} changes by {change:.1e} between the last two grids; "
+                    "the surface has detail finer than that grid (high curvature or a nearly "
+                    "singular parameterisation): raise the cap (measure --max-theta)"
+                )
+            return ConvergedMeasures(measures, grid, False, change, rtol, history, reason)
+        previous = measures
+        grid = SHGrid(
+            lmax,
+            n_theta=n_next,
+            n_phi=2 * scipy.fft.next_fast_len(n_next),
+            oversampling=n_next / (lmax + 1),
+        )

@@ -10,7 +10,12 @@ from numpy.typing import NDArray
 
 from spharm_mech.conventions import lmax_from_count, n_coefficients
 from spharm_mech.sh.transform import SHGrid, evaluate, evaluate_many
-from spharm_mech.surface.geometry import SurfaceGeometry, local_geometry, surface_geometry
+from spharm_mech.surface.geometry import (
+    SurfaceGeometry,
+    converged_measures,
+    local_geometry,
+    surface_geometry,
+)
 from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
 
 
@@ -107,6 +112,22 @@ class SHShape:
         out = {"lmax": self.lmax, "fields": self.field_names}
         out.update(self.geometry(grid).measures())
         return out
+
+    def measure_converged(self, **options) -> dict:
+        """:meth:`measure` on a grid refined until the measures converge.
+
+        Keyword arguments go to :func:`~spharm_mech.surface.geometry.converged_measures`
+        (``rtol``, ``oversampling``, ``max_theta``); the result has a ``quadrature`` entry
+        with the grid used (``n_theta``, ``n_phi``, ``oversampling``) and whether, and why
+        not, the measures converged.
+        """
+        result = converged_measures(self.coeffs, self.lmax, **options)
+        return {
+            "lmax": self.lmax,
+            "fields": self.field_names,
+            **result.measures,
+            "quadrature": result.quadrature(),
+        }
 
     def positions(self, theta: NDArray, phi: NDArray) -> NDArray[np.float64]:
         """Surface points ``(N, 3)`` at parameter angles θ, φ ``(N,)`` (radians)."""
