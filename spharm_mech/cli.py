@@ -86,16 +86,17 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_align(args: argparse.Namespace) -> int:
+    from spharm_mech.genes import find_field
     from spharm_mech.io.shp3 import read_shp3, write_shp3
     from spharm_mech.surface.align import canonical_alignment, symmetrize
 
     shape = read_shp3(args.shape)
-    for name in (args.ventral_field, args.anterior_field):
-        if name is not None and name not in shape.fields:
-            raise InputError(f"{args.shape}: no field {name!r} to orient by")
-    aligned, transform = canonical_alignment(
-        shape, ventral_field=args.ventral_field, anterior_field=args.anterior_field
+    # gene aliases as everywhere else: sna finds sna__6
+    ventral, anterior = (
+        None if name is None else find_field(name, shape.fields, str(args.shape))
+        for name in (args.ventral_field, args.anterior_field)
     )
+    aligned, transform = canonical_alignment(shape, ventral_field=ventral, anterior_field=anterior)
     if args.mirror:
         aligned = symmetrize(aligned)
     aligned.metadata["alignment"] = {k: v.tolist() for k, v in transform.items()}
@@ -122,6 +123,10 @@ def _config_from_args(args: argparse.Namespace):
 
 def _progress(line: str) -> None:
     print(line, flush=True)
+
+
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
 
 
 def _report_result(result, output: Path) -> None:
@@ -232,6 +237,7 @@ def _cmd_compare_tracks(args: argparse.Namespace) -> int:
         n_boot=args.n_boot,
         seed=args.seed,
         mirror=args.mirror,
+        log=_to_stderr,  # warnings (e.g. "assuming 1 min per frame") reach the console
     )
     print(f"flow comparison: {args.output}")
     return 0
