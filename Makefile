@@ -28,9 +28,11 @@ demo: install
 	@echo "demo: results are in $(CURDIR)/results/ (report: $(CURDIR)/results/report.html)"
 
 # The suite CI runs: everything but tests marked slow.
+# pytest exits 5 when it collects no tests: that is a failure here, not a pass.
+TEST_ARGS ?= -m "not slow" tests
 test: install
-	@$(BIN)/python -m pytest -q -m "not slow" tests; rc=$$?; \
-	  if [ $$rc -eq 5 ]; then echo "test: no tests collected"; exit 0; fi; exit $$rc
+	@$(BIN)/python -m pytest -q $(TEST_ARGS); rc=$$?; \
+	  if [ $$rc -eq 5 ]; then echo "test: no tests collected (failure)"; fi; exit $$rc
 
 test-all: install
 	@$(BIN)/python -m pytest -q tests
@@ -46,6 +48,7 @@ bench: install
 
 lint: install
 	@$(BIN)/ruff check spharm_mech tests workflow
+	@$(BIN)/lint-imports --no-cache
 	@$(BIN)/snakefmt --check Snakefile workflow/rules
 
 format: install

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import require_data
 from numpy.typing import NDArray
 from scipy.integrate import quad
 
@@ -267,8 +268,7 @@ def test_plots_are_written(embryo, tmp_path):
 @pytest.fixture(scope="module")
 def vfi(original_dir):
     path = original_dir / "vfi_result.shp3"
-    if not path.is_file():
-        pytest.skip(f"{path} is absent (see README: shared data)")
+    require_data(path)
     from spharm_mech.surface.align import canonical_alignment
 
     aligned, _ = canonical_alignment(

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 import pytest
 
-from spharm_mech.fit.pipeline import ReconstructConfig, shape_from_mesh, shape_from_points
+from spharm_mech.fit.config import ReconstructConfig
 from spharm_mech.io.points import PointCloud, read_bdtnp
 from spharm_mech.io.shp3 import read_shp3, read_sidecar, write_shp3
 from spharm_mech.reconstruct.mesh import (
@@ -27,6 +27,7 @@ from spharm_mech.reconstruct.mesh import (
     mesh_area,
     signed_volume,
 )
+from spharm_mech.stages.chain import shape_from_mesh, shape_from_points
 from spharm_mech.surface.registration import distances_to_mesh
 from spharm_mech.surface.shape import SHShape
 from spharm_mech.surface.triangulate import icosphere

@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import open3d as o3d
 import pytest
+from conftest import require_data
 from skimage.measure import marching_cubes
 
-from spharm_mech.parameterize import map_quality, parameterize_sphere, sphere_angles
 from spharm_mech.bench.parameterize import benchmark_parameterize
+from spharm_mech.parameterize import map_quality, parameterize_sphere, sphere_angles
 from spharm_mech.parameterize.mobius import boost, mobius_normalize
 
 DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
@@ -287,8 +288,7 @@ def test_benchmark_reports_time_and_quality():
 
 @pytest.mark.realdata
 def test_lightsheet_mesh_hole_filled():
-    if not LIGHTSHEET.exists():
-        pytest.skip(f"real data not found at {LIGHTSHEET}")
+    require_data(LIGHTSHEET)
     m = o3d.io.read_triangle_mesh(str(LIGHTSHEET))
     v, f = fan_fill_holes(np.asarray(m.vertices), np.asarray(m.triangles, dtype=np.int64))
     if signed_volumes(v - v.mean(0), f).sum() < 0:  # the file's faces wind inward
@@ -359,8 +359,7 @@ def test_area_energy_gradient_matches_finite_differences():
 def test_bdtnp_reconstructed_surface():
     """End to end on the surface stage's mesh of the 6,078 BDTNP nuclei (~20k triangles)."""
     geometry = DATA / "bdtnp" / "geometry.txt"
-    if not geometry.exists():
-        pytest.skip(f"real data not found at {geometry}")
+    require_data(geometry)
     reconstruct = pytest.importorskip("spharm_mech.reconstruct")
     xyz = np.loadtxt(geometry, skiprows=1)
     v, f = reconstruct.surface_from_points(xyz, target_triangles=20000)

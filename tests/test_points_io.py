@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require_data
 
 from spharm_mech.errors import InputError
 from spharm_mech.io.points import (
@@ -20,8 +21,7 @@ from spharm_mech.io.points import (
 @pytest.fixture(scope="module")
 def bdtnp(data_dir: Path) -> tuple[Path, Path]:
     geo, dge = data_dir / "bdtnp" / "geometry.txt", data_dir / "bdtnp" / "dge.txt"
-    if not (geo.is_file() and dge.is_file()):
-        pytest.skip(f"BDTNP files absent in {data_dir / 'bdtnp'}")
+    require_data(geo, dge)
     return geo, dge
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import require_data
 
 from spharm_mech.errors import InputError
 from spharm_mech.io.points import read_points
@@ -108,16 +109,14 @@ def icosphere(subdiv: int = 2, radius: float = 1.0) -> tuple[np.ndarray, np.ndar
 @pytest.fixture(scope="module")
 def bdtnp_cloud(data_dir: Path):
     path = data_dir / "bdtnp" / "geometry.txt"
-    if not path.is_file():
-        pytest.skip(f"{path} absent")
+    require_data(path)
     return read_points(path)
 
 
 @pytest.fixture(scope="module")
 def lightsheet_path(data_dir: Path) -> Path:
     path = data_dir / "meshes" / "drosophila_CAAX-mCherry_mesh_remeshed.obj"
-    if not path.is_file():
-        pytest.skip(f"{path} absent")
+    require_data(path)
     return path
 
 

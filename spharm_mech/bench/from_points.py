@@ -43,13 +43,10 @@ def _stage_worker(stage: str, geometry: str, dge: str | None, work: str, lmax: i
     # import everything the stage needs first, so the import footprint is separate
     from spharm_mech.fit.config import ReconstructConfig
     from spharm_mech.fit.fields import transfer_fields
-    from spharm_mech.fit.pipeline import (
-        _finish,
-        fit_mesh,
-        shape_from_points,
-    )
+    from spharm_mech.fit.pipeline import fit_mesh
     from spharm_mech.parameterize import parameterize_sphere
     from spharm_mech.reconstruct import reconstruct_surface
+    from spharm_mech.stages.chain import _finish, shape_from_points
 
     cloud = _load_points(geometry, dge)
     out: dict = {"stage": stage, "import_rss_mb": peak_rss_mb()}

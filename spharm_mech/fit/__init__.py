@@ -2,7 +2,7 @@
 
 Entry points: :func:`~spharm_mech.fit.lsq.fit_sh` (scattered samples),
 :func:`~spharm_mech.fit.pipeline.fit_mesh` (a parameterised mesh),
-:func:`~spharm_mech.fit.pipeline.shape_from_points` and
-:func:`~spharm_mech.fit.pipeline.shape_from_mesh` (whole chains),
-:func:`~spharm_mech.fit.convergence.convergence_study` (error vs Lmax).
+:func:`~spharm_mech.fit.pipeline.align_shape` (canonical pose with its fields),
+:func:`~spharm_mech.fit.convergence.convergence_study` (error vs Lmax). The whole
+chain from points or a mesh is :mod:`spharm_mech.stages.chain`.
 """

@@ -2,7 +2,8 @@
 
 Used by the ``spharm-mech`` subcommands ``from-points``, ``from-mesh``,
 ``convergence`` and ``plot`` (and later by Snakemake rules). All parameters
-come from :class:`spharm_mech.fit.pipeline.ReconstructConfig`.
+come from :class:`spharm_mech.fit.config.ReconstructConfig`; the chain in memory is
+:mod:`spharm_mech.stages.chain`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from spharm_mech.errors import InputError
-from spharm_mech.fit.pipeline import (
+from spharm_mech.stages.chain import (
     Progress,
     ReconstructConfig,
     ReconstructResult,
