@@ -54,6 +54,50 @@ def write_mesh(
     return path
 
 
+def read_mesh_fields(path: str | os.PathLike, n_vertices: int) -> dict[str, NDArray[np.float64]]:
+    """Per-vertex scalar properties of a PLY mesh (``x, y, z``, normals, colours excluded).
+
+    Parameters
+    ----------
+    path : path-like
+        A ``.ply`` file (other formats carry no vertex fields: empty dict).
+    n_vertices : int
+        Vertices of the mesh as read for its geometry (file order); every field must have
+        that many values.
+
+    Returns
+    -------
+    dict of str to (V,) float
+        In file order; a property that is not finite everywhere is an InputError.
+    """
+    from spharm_mech.errors import InputError
+
+    path = Path(path)
+    if path.suffix.lower() != ".ply":
+        return {}
+    import meshio
+
+    try:
+        mesh = meshio.read(path, file_format="ply")
+    except Exception as exc:  # meshio raises many types for a malformed PLY
+        raise InputError(f"{path}: cannot read PLY vertex properties ({exc})") from None
+    skip = {"nx", "ny", "nz", "red", "green", "blue", "alpha", "s", "t", "u", "v"}
+    out: dict[str, NDArray[np.float64]] = {}
+    for name, values in mesh.point_data.items():
+        v = np.asarray(values)
+        if name.lower() in skip or v.ndim != 1 or v.dtype.kind not in "fiu":
+            continue
+        if len(v) != n_vertices:
+            raise InputError(
+                f"{path}: vertex property {name!r} has {len(v)} values for {n_vertices} vertices"
+            )
+        v = v.astype(float)
+        if not np.isfinite(v).all():
+            raise InputError(f"{path}: vertex property {name!r} has NaN/inf values")
+        out[name] = v
+    return out
+
+
 def export_shape(shape: SHShape, path: str | os.PathLike, *, level: int = 5) -> Path:
     """Triangulate a shape and write it with curvature and every field per vertex.
 
