@@ -218,6 +218,20 @@ def _cmd_predict(args: argparse.Namespace) -> int:
     return 0
 
 
+def _track_option_kwargs(args: argparse.Namespace) -> dict:
+    """``--columns`` (ROLE=COLUMN,... or a YAML file), ``--scale``, ``--time-scale``,
+    ``--allow-2d`` as keyword arguments of the track readers and comparisons."""
+    from spharm_mech.io.tracks import track_options
+
+    opts = track_options(args.columns, args.scale, args.time_scale, args.allow_2d)
+    return {
+        "columns": opts.columns,
+        "scale": opts.scale,
+        "time_scale": opts.time_scale,
+        "allow_2d": opts.allow_2d,
+    }
+
+
 def _cmd_compare_tracks(args: argparse.Namespace) -> int:
     from spharm_mech.stages.analysis import compare_tracks
 
@@ -230,6 +244,7 @@ def _cmd_compare_tracks(args: argparse.Namespace) -> int:
         t1=args.t1,
         use_frames=args.frames or None,
         minutes_per_unit=args.minutes_per_unit,
+        **_track_option_kwargs(args),
         transform_path=args.transform,
         dt_sim=args.dt_sim,
         regions=args.regions,
@@ -252,6 +267,7 @@ def _cmd_compare_cells(args: argparse.Namespace) -> int:
         args.cells,
         args.output,
         transform_path=args.transform,
+        scale=args.scale,
         max_distance=args.max_distance,
         n_boot=args.n_boot,
         seed=args.seed,
@@ -297,6 +313,20 @@ def _cmd_symmetry(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_inspect(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.inspect import format_text, inspect_file, to_json
+
+    report = inspect_file(
+        args.file,
+        kind=args.kind,
+        columns=args.columns,
+        scale=args.scale,
+        time_scale=args.time_scale,
+    )
+    print(to_json(report, indent=2) if args.json else format_text(report))
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     import os
 
@@ -327,6 +357,28 @@ def _add_reference_arguments(p: argparse.ArgumentParser, deformed: str = "deform
         help="the simulation imposed sagittal mirror symmetry, so displacements are taken "
         "from the mirror projection of the reference (default: as the step's sidecar "
         "says, else inferred from the shapes)",
+    )
+
+
+def _add_track_options(p: argparse.ArgumentParser) -> None:
+    """Column mapping, scales and the 2D switch of the commands that read tracks."""
+    p.add_argument(
+        "--columns",
+        help="column for each role: track=..,t=..(or frame=..),x=..,y=..,z=.. ; or a YAML file "
+        "with columns, scale, time_scale",
+    )
+    p.add_argument(
+        "--scale",
+        help="um per unit of x,y,z (one number or three); overrides the file's stated unit",
+    )
+    p.add_argument(
+        "--time-scale",
+        help="minutes per time unit (or per frame); overrides the file's stated unit",
+    )
+    p.add_argument(
+        "--allow-2d",
+        action="store_true",
+        help="compare 2D tracks (all z equal) with the 3D surface anyway",
     )
 
 
@@ -488,12 +540,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("compare-tracks", help="simulated flow vs tracked cells, per region")
     _add_reference_arguments(p)
-    p.add_argument("tracks", type=Path, help="TrackMate spots CSV or track_id,t,x,y,z CSV")
+    p.add_argument(
+        "tracks",
+        type=Path,
+        help="TrackMate spots CSV/TSV or XML, track_id,t,x,y,z CSV, or any table with --columns",
+    )
     p.add_argument("-o", "--output", required=True, type=Path)
     p.add_argument("--t0", type=float, required=True, help="first time point (or frame)")
     p.add_argument("--t1", type=float, required=True, help="second time point (or frame)")
     p.add_argument("--frames", action="store_true", help="t0/t1 are frame numbers")
-    p.add_argument("--minutes-per-unit", type=float, default=None)
+    p.add_argument(
+        "--minutes-per-unit",
+        type=float,
+        default=None,
+        help="minutes per time unit (or per frame with --frames); --time-scale overrides it",
+    )
+    _add_track_options(p)
     p.add_argument("--transform", type=Path, default=None, help="JSON rigid transform to canonical")
     p.add_argument("--dt-sim", type=float, default=10.0, help="minutes the simulated step spans")
     p.add_argument("--regions", type=Path, default=None, help="YAML region definitions")
@@ -505,6 +567,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare-cells", help="simulated vs segmented-cell a-p anisotropy")
     _add_reference_arguments(p)
     p.add_argument("cells", type=Path, help="CSV of centroids + semi-axes or covariances")
+    p.add_argument("--scale", default=None, help="um per unit of x,y,z (one number or three)")
     p.add_argument("-o", "--output", required=True, type=Path)
     p.add_argument("--transform", type=Path, default=None)
     p.add_argument("--max-distance", type=float, default=20.0)
@@ -537,6 +600,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_cmd_symmetry)
+
+    p = sub.add_parser(
+        "inspect", help="what the tool sees in an input file (points, genes, mesh, shp3, tracks)"
+    )
+    p.add_argument("file", type=Path)
+    p.add_argument("--json", action="store_true", help="print one JSON object (null for NaN)")
+    p.add_argument(
+        "--kind",
+        choices=["points", "genes", "mesh", "shape", "tracks", "cells"],
+        help="read the file as this kind (default: from its name and header)",
+    )
+    p.add_argument("--columns", help="tracks: ROLE=COLUMN,... mapping or a YAML file")
+    p.add_argument("--scale", help="tracks, cells: um per unit of x,y,z (one number or three)")
+    p.add_argument("--time-scale", help="tracks: minutes per time unit (or per frame)")
+    p.set_defaults(func=_cmd_inspect)
 
     p = sub.add_parser("bench", help="benchmarks against in-process baselines, as ratios")
     p.add_argument(

@@ -379,11 +379,13 @@ def compare_cells(
     n_boot: int = 200,
     seed: int = 0,
     mirror: bool | None = None,
+    scale: float | Sequence[float] | str | None = None,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
     """Compare simulated a-p anisotropy with segmented cells; returns the tidy metrics table.
 
-    ``mirror`` as in :func:`predict_fields`.
+    ``mirror`` as in :func:`predict_fields`; ``scale``: µm per unit of the cells file
+    (:func:`~spharm_mech.io.cells.read_cells`).
     """
     from spharm_mech.analysis.plots import figure_anisotropy
 
@@ -396,7 +398,7 @@ def compare_cells(
         reference, deformed, ref_info = read_simulation_pair(
             reference_path, deformed_path, mirror, log
         )
-        table, tensors = read_cells(cells_path)
+        table, tensors = read_cells(cells_path, scale=scale)
         transform = read_transform(transform_path) if transform_path else None
         cells = map_cells(
             table,
