@@ -11,7 +11,7 @@ functions over arrays; the file-in/file-out wrappers are
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -282,6 +282,32 @@ def prepare_mesh(
     return repair_mesh(verts, faces, max_loop=max_hole_edges, name=name)
 
 
+def _carry_vertex_fields(
+    old_verts: NDArray[np.float64],
+    fields: Mapping[str, NDArray[np.float64]],
+    new_verts: NDArray[np.float64],
+) -> tuple[dict[str, NDArray[np.float64]], dict | None]:
+    """Per-vertex fields of the input mesh on the repaired mesh's vertices.
+
+    Repair merges duplicates, drops unused vertices and adds hole-filling ones: each new
+    vertex takes the value of the nearest input vertex (distance 0 for the kept ones).
+    """
+    if not fields:
+        return {}, None
+    from scipy.spatial import cKDTree
+
+    dist, idx = cKDTree(old_verts).query(new_verts)
+    moved = dist > 1e-9 * max(float(np.ptp(old_verts, axis=0).max()), 1e-300)
+    carried = {k: np.asarray(v, float)[idx] for k, v in fields.items()}
+    report = {
+        "method": "nearest input vertex",
+        "n_fields": len(carried),
+        "n_new_vertices": int(moved.sum()),
+        "max_distance_um": float(dist.max()),
+    }
+    return carried, report
+
+
 def shape_from_mesh(
     verts: NDArray[np.float64],
     faces: NDArray[np.int64],
@@ -289,6 +315,7 @@ def shape_from_mesh(
     *,
     name: str = "mesh",
     progress: Progress | None = None,
+    fields: Mapping[str, NDArray[np.float64]] | None = None,
 ) -> ReconstructResult:
     """Mesh → hole fill / genus-0 check → sphere map → SH fit → canonical pose.
 
@@ -301,15 +328,27 @@ def shape_from_mesh(
     name : str
         Name used in error messages (e.g. the file).
     progress : callable, optional
+    fields : mapping of str to (V,) float, optional
+        Per-vertex scalar fields (e.g. PLY vertex properties): carried through the
+        repair (:func:`_carry_vertex_fields`) and fitted like the gene fields of
+        :func:`shape_from_points`.
     """
+    from spharm_mech.io.units import extent_warning
+
     config = config or ReconstructConfig()
     say = progress or _quiet
-    _check_alignment_fields([], config, name)
+    fields = dict(fields or {})
+    _check_alignment_fields(list(fields), config, name)
     timings: dict[str, float] = {}
+    warn = extent_warning(float(np.ptp(np.asarray(verts, float), axis=0).max()), name)
+    if warn:
+        say(f"warning: {warn}")
     t = time.perf_counter()
+    input_verts = np.asarray(verts, float)
     verts, faces, prep = prepare_mesh(
-        np.asarray(verts, float), np.asarray(faces), max_hole_edges=config.max_hole_edges, name=name
+        input_verts, np.asarray(faces), max_hole_edges=config.max_hole_edges, name=name
     )
+    vertex_fields, transfer = _carry_vertex_fields(input_verts, fields, verts)
     timings["prepare"] = time.perf_counter() - t
     say(
         f"mesh    {timings['prepare']:6.2f} s  closed {prep['n_holes_closed']} holes "
@@ -320,7 +359,13 @@ def shape_from_mesh(
     smap = _parameterize(verts, faces, config, timings, say)
     t = time.perf_counter()
     shape, _ = fit_mesh(
-        verts, faces, smap.theta, smap.phi, lmax=config.lmax, smoothing=config.smoothing
+        verts,
+        faces,
+        smap.theta,
+        smap.phi,
+        lmax=config.lmax,
+        smoothing=config.smoothing,
+        fields=vertex_fields or None,
     )
     timings["fit"] = time.perf_counter() - t
     shape.metadata.update(
@@ -328,6 +373,8 @@ def shape_from_mesh(
             "provenance": {"stage": "from-mesh", "input": name},
             "mesh": prep,
             "parameterization": smap.quality,
+            "field_transfer": transfer,
+            **({"warnings": [warn]} if warn else {}),
         }
     )
     shape, transform = _finish(shape, config, timings, say, points=None, verts=verts)

@@ -66,13 +66,21 @@ def from_mesh(
     config: ReconstructConfig | None = None,
     progress: Progress | None = None,
 ) -> ReconstructResult:
-    """Mesh file (PLY/OBJ/...) → hole fill + checks → ``.shp3`` (+ sidecar)."""
+    """Mesh file (PLY/OBJ/...) → hole fill + checks → ``.shp3`` (+ sidecar).
+
+    A PLY's per-vertex scalar properties (other than normals, colours, texture
+    coordinates) become fields of the shape, like the gene columns of :func:`from_points`.
+    """
+    from spharm_mech.io.mesh import read_mesh_fields
     from spharm_mech.io.shp3 import write_shp3
     from spharm_mech.reconstruct.mesh import load_mesh
 
     config = config or ReconstructConfig()
     verts, faces = load_mesh(mesh)
-    result = shape_from_mesh(verts, faces, config, name=str(mesh), progress=progress)
+    fields = read_mesh_fields(mesh, len(verts))
+    result = shape_from_mesh(
+        verts, faces, config, name=str(mesh), progress=progress, fields=fields
+    )
     write_shp3(result.shape, output)
     return result
 
