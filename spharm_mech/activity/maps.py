@@ -354,15 +354,22 @@ def sh_field_range(
     grid: SHGrid,
     values: NDArray[np.float64] | None = None,
     *,
-    levels: int = 4,
+    levels: int = 12,
+    candidates: int = 16,
+    margin: float = 0.02,
 ) -> tuple[float, float]:
     """Minimum and maximum of an SH field over the whole sphere (not just grid nodes).
 
-    Each extreme grid node is refined by zooming: the series is evaluated on
-    an 11 × 11 (θ, φ) patch spanning ± one grid step around the best point,
-    then on a patch 5× smaller around the new best, ``levels`` times. So the
-    bounds do not depend on where the grid puts its nodes (a grid maximum
-    can sit ~1e-3 of the range below the true one).
+    The best grid node can sit in the wrong basin: another local extremum, slightly
+    worse on the grid, can be the true one (the BDTNP ``dorsal`` minimum near the
+    posterior pole was missed by 2e-5 of the range that way). So every grid-local
+    extremum (a node at least as extreme as its 8 neighbours, φ periodic) within
+    ``margin`` of the range of the best node is refined — up to ``candidates`` of them,
+    most extreme first — by safeguarded Newton steps in the tangent plane of the sphere
+    (:func:`_polish_extrema`; no (θ, φ) pole singularity, and elongated basins near a pole
+    do not trap it as zooming in (θ, φ) patches did). The bounds are values of the series
+    at points actually evaluated, found to ~1e-10 of the range (tests check 1e-6 against a
+    brute-force search), independent of where the grid puts its nodes.
 
     Parameters
     ----------
@@ -371,7 +378,11 @@ def sh_field_range(
     values : (nθ, nφ) float, optional
         ``grid.synthesize(coeffs)`` if already computed.
     levels : int
-        Zoom levels (final resolution ≈ grid step / (5 · 5^levels)).
+        Newton iterations per candidate.
+    candidates : int
+        Most grid-local extrema refined per bound.
+    margin : float
+        Grid-local extrema within this fraction of the grid range of the best are refined.
 
     Returns
     -------
@@ -379,22 +390,99 @@ def sh_field_range(
     """
     coeffs = np.asarray(coeffs, dtype=float)
     values = grid.synthesize(coeffs) if values is None else values
-    offsets = np.linspace(-1.0, 1.0, 11)
+    span = float(np.ptp(values))
+    step = float(np.max(np.diff(grid.theta)))  # radians of arc: the coarsest θ spacing
     out = []
-    for sign, pick in ((-1.0, np.argmin), (1.0, np.argmax)):
-        j, k = np.unravel_index(pick(values), values.shape)
-        theta, phi, best = grid.theta[j], grid.phi[k], float(values[j, k])
-        half_t, half_p = float(np.max(np.diff(grid.theta))), grid.dphi
-        for _ in range(levels):
-            t, p = np.meshgrid(theta + half_t * offsets, phi + half_p * offsets, indexing="ij")
-            t = np.clip(t, 1e-9, np.pi - 1e-9).ravel()
-            f = evaluate(coeffs, t, p.ravel())
-            i = int(np.argmax(sign * f))
-            if sign * f[i] > sign * best:
-                theta, phi, best = t[i], p.ravel()[i], float(f[i])
-            half_t, half_p = half_t / 5.0, half_p / 5.0
-        out.append(best)
+    for sign in (-1.0, 1.0):
+        f = sign * values  # maximise f
+        peak = np.ones(f.shape, dtype=bool)
+        padded = np.pad(f, ((1, 1), (0, 0)), constant_values=-np.inf)  # no θ neighbour
+        for di in (-1, 0, 1):
+            for dk in (-1, 0, 1):
+                if di or dk:
+                    peak &= f >= np.roll(padded, (di, dk), axis=(0, 1))[1:-1]
+        flat = np.flatnonzero(peak & (f >= f.max() - margin * span))
+        flat = flat[np.argsort(-f.ravel()[flat], kind="stable")][:candidates]
+        j, k = np.unravel_index(flat, f.shape)
+        best = _polish_extrema(coeffs, grid.theta[j], grid.phi[k], sign, step, levels)
+        out.append(sign * float(max(best.max(), f.max())))
     return out[0], out[1]
+
+
+#: Tangent-plane offsets (units of h): centre, ±u, ±v, then the four diagonals.
+_STENCIL = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]])
+
+
+def _polish_extrema(
+    coeffs: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    phi: NDArray[np.float64],
+    sign: float,
+    step: float,
+    iterations: int,
+) -> NDArray[np.float64]:
+    """Largest values of ``sign · f`` found near each start point ``(C,)`` (θ, φ).
+
+    Each iteration takes a 9-point stencil of half-width h (arc length on the unit sphere)
+    in the tangent plane at the current point, gets the gradient and Hessian by central
+    differences, and tries the Newton step (a gradient step of length h where the Hessian
+    is not negative definite), at most 2h long; it is kept only if it improves. h follows
+    the step length down to 1e-5 rad (finite differences stay accurate there). All
+    candidates move together: one series evaluation per stencil.
+    """
+    c = _unit(theta, phi)
+    h = np.full(theta.size, step)
+    best = sign * evaluate(coeffs, theta, phi)
+    for _ in range(iterations):
+        e1, e2 = _tangent_basis(c)
+        uv = _STENCIL[None, :, :] * h[:, None, None]  # (C, 9, 2)
+        pts = c[:, None] + uv[..., :1] * e1[:, None] + uv[..., 1:] * e2[:, None]
+        fv = sign * _evaluate_at(coeffs, pts)  # (C, 9)
+        best = np.maximum(best, fv.max(axis=1))
+        f0 = fv[:, 0]
+        g = np.stack([fv[:, 1] - fv[:, 2], fv[:, 3] - fv[:, 4]], axis=1) / (2 * h[:, None])
+        huu = (fv[:, 1] - 2 * f0 + fv[:, 2]) / h**2
+        hvv = (fv[:, 3] - 2 * f0 + fv[:, 4]) / h**2
+        huv = (fv[:, 5] - fv[:, 6] - fv[:, 7] + fv[:, 8]) / (4 * h**2)
+        det = huu * hvv - huv**2
+        concave = (huu < 0) & (det > 0)
+        safe_det = np.where(concave, det, 1.0)
+        newton = -np.stack([hvv * g[:, 0] - huv * g[:, 1], huu * g[:, 1] - huv * g[:, 0]], 1)
+        newton /= safe_det[:, None]
+        gnorm = np.maximum(np.linalg.norm(g, axis=1), 1e-300)
+        s = np.where(concave[:, None], newton, g * (h / gnorm)[:, None])
+        length = np.linalg.norm(s, axis=1)
+        s *= np.minimum(1.0, 2 * h / np.maximum(length, 1e-300))[:, None]
+        trial = c + s[:, :1] * e1 + s[:, 1:] * e2
+        ft = sign * _evaluate_at(coeffs, trial[:, None])[:, 0]
+        improved = ft > np.maximum(f0, best)
+        best = np.maximum(best, ft)
+        c = np.where(improved[:, None], trial / np.linalg.norm(trial, axis=1)[:, None], c)
+        # shrink the stencil towards the step length (not below 1e-5 rad), faster when stuck
+        h = np.where(improved, np.clip(np.minimum(h, length), 1e-5, None), np.maximum(h / 4, 1e-5))
+    return best
+
+
+def _unit(theta: NDArray, phi: NDArray) -> NDArray[np.float64]:
+    st = np.sin(theta)
+    return np.stack([st * np.cos(phi), st * np.sin(phi), np.cos(theta)], axis=-1)
+
+
+def _tangent_basis(c: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """Orthonormal tangent vectors ``(C, 3)`` at unit vectors ``c`` (any point, poles too)."""
+    helper = np.where(np.abs(c[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    e1 = np.cross(helper, c)
+    e1 /= np.linalg.norm(e1, axis=1)[:, None]
+    return e1, np.cross(c, e1)
+
+
+def _evaluate_at(coeffs: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray:
+    """Series values at the directions of ``points`` ``(C, S, 3)`` (need not be unit)."""
+    flat = points.reshape(-1, 3)
+    r = np.linalg.norm(flat, axis=1)
+    theta = np.arccos(np.clip(flat[:, 2] / r, -1.0, 1.0))
+    phi = np.arctan2(flat[:, 1], flat[:, 0])
+    return evaluate(coeffs, theta, phi).reshape(points.shape[:-1])
 
 
 def normalise_values(
