@@ -237,7 +237,8 @@ def test_smooth_membrane_distance_matches_the_analytic_sphere():
 
 def test_mirrored_membrane_penalty_equals_the_full_grid_one(egg):
     """Half the grid with doubled weights gives the full penalty and its gradient (mirror on)."""
-    from spharm_mech.mechanics.solve import _membrane_penalty, membrane_weights
+    from spharm_mech.mechanics.contact import ContactPenalty
+    from spharm_mech.mechanics.solve import membrane_weights
     from spharm_mech.sh.transform import SHGrid
 
     free = FreeCoefficients(egg, mirror=True)
@@ -248,15 +249,20 @@ def test_mirrored_membrane_penalty_equals_the_full_grid_one(egg):
     rng = np.random.default_rng(5)
     bulge = free.full(free.free(reference) + rng.normal(scale=2.0, size=free.size))
     bulge[1:] *= 1.04  # pushed partly through the membrane
-    full_value, full_grad, _ = _membrane_penalty(membrane, grid, bulge, ref_pos, 1e5, 0.1)
-    half_value, half_grad, _ = _membrane_penalty(
-        membrane, grid, bulge, ref_pos, 1e5, 0.1, weights=membrane_weights(grid, True)
-    )
+    names = ("value", "theta", "phi")
+    d = grid.synthesize_stack(bulge, names)
+    results = []
+    for weights in (grid.solid_angle_weights, membrane_weights(grid, True)):
+        penalty = ContactPenalty(membrane.distance, ref_pos, weights, 1e5, margin=0.1)
+        penalty.membrane_weight = 1.0
+        value, grads = penalty(d, True)
+        results.append((value, free.restrict(grid.synthesize_adjoint_stack(grads, names))))
+    (full_value, g_full), (half_value, g_half) = results
     assert full_value > 0
-    # equal up to the membrane mesh's own (facet-level) asymmetry
-    assert half_value == pytest.approx(full_value, rel=1e-4)
-    g_full, g_half = free.restrict(full_grad), free.restrict(half_grad)
-    assert np.linalg.norm(g_half - g_full) < 5e-3 * np.linalg.norm(g_full)
+    # equal up to the tabulated distance's own asymmetry (~1e-5 µm)
+    # (measured: value 3.7e-6, gradient 1.0e-3 relative; the old facet distance: 1e-4, 5e-3)
+    assert half_value == pytest.approx(full_value, rel=1e-5)
+    assert np.linalg.norm(g_half - g_full) < 2e-3 * np.linalg.norm(g_full)
 
 
 def test_unconverged_steps_stop_the_run_unless_asked_to_go_on(egg):

@@ -11,8 +11,10 @@ from spharm_mech.surface.shape import SHShape
 class VitellineMembrane:
     """The rigid membrane: the undeformed outline offset outward by ``gap`` along its normals.
 
-    Represented as a fine triangle mesh (icosphere ``level`` in parameter space)
-    in an open3d raycasting scene for exact signed distances (positive outside).
+    Represented twice: a tabulated smooth signed distance (:attr:`distance`, a
+    :class:`~spharm_mech.mechanics.contact.MembraneDistance`, what the optimiser queries)
+    and a fine triangle mesh (icosphere ``level`` in parameter space) in an open3d
+    raycasting scene for the independent end-of-step check (positive outside).
 
     Parameters
     ----------
@@ -23,10 +25,16 @@ class VitellineMembrane:
     level : int
         Icosphere level of the membrane mesh (6 → 81,920 triangles; facet
         sagitta ≪ 0.01 µm on an embryo).
+    spacing : float
+        Node spacing of the tabulated distance (µm).
     """
 
-    def __init__(self, reference: SHShape, gap: float, *, level: int = 6) -> None:
+    def __init__(
+        self, reference: SHShape, gap: float, *, level: int = 6, spacing: float = 2.5
+    ) -> None:
         import open3d as o3d
+
+        from spharm_mech.mechanics.contact import MembraneDistance
 
         if gap < 0:
             raise ValueError(f"membrane gap must be >= 0 µm, got {gap}")
@@ -44,6 +52,13 @@ class VitellineMembrane:
         v = self.verts[self.faces]
         n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
         self._face_normals = n / np.linalg.norm(n, axis=1, keepdims=True)
+        #: the optimiser's distance: exact to ~1e-5 µm, C² smooth, with its gradient
+        self.distance = MembraneDistance(
+            outline.coeffs,
+            self.gap,
+            spacing=spacing,
+            fallback=lambda points: self.signed_distance(points, smooth=True),
+        )
 
     def signed_distance(
         self, points: NDArray[np.float64], *, smooth: bool = False

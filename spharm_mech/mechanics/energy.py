@@ -18,6 +18,7 @@ transforms, not dense matrix products.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,13 +33,24 @@ DERIVS = ("value", "theta", "phi", "theta2", "thetaphi", "phi2")
 
 @dataclass(frozen=True)
 class EnergyTerms:
-    """One evaluation: energies (Pa·µm³ = 1e-18 J) and the gradient (per µm of coefficient)."""
+    """One evaluation: energies (Pa·µm³ = 1e-18 J) and the gradient (per µm of coefficient).
+
+    ``penalty`` is the value of an optional contact term (:data:`ContactTerm`) that the
+    optimiser adds to ``total``; ``gradient`` then includes its gradient.
+    """
 
     total: float
     strain: float
     bending: float
     gradient: NDArray[np.float64] | None
     volume: float = float("nan")
+    penalty: float = 0.0
+
+
+#: A contact term evaluated on the energy's own grid (no extra transforms):
+#: ``term(d, gradient) -> (value, grads)`` with ``d`` the (6, 3, nθ, nφ) derivative stack
+#: of the shell (:data:`DERIVS`) and ``grads`` None or (3, 3, nθ, nφ): ∂value/∂(S, S_θ, S_φ).
+ContactTerm = Callable[[NDArray, bool], tuple[float, NDArray | None]]
 
 
 def neo_hookean_density(
@@ -69,18 +81,6 @@ def stretch_invariants(E, F, G, E0, F0, G0) -> tuple[NDArray, NDArray]:
     det0 = E0 * G0 - F0 * F0
     trace = (G0 * E - 2.0 * F0 * F + E0 * G) / det0
     return trace, np.sqrt((E * G - F * F) / det0)
-
-
-def pull_back(grid: SHGrid, grid_gradients: dict[str, NDArray]) -> NDArray[np.float64]:
-    """Coefficient gradient ``(ncoef, 3)`` from gradients w.r.t. grid derivatives of S.
-
-    Parameters
-    ----------
-    grid : SHGrid
-    grid_gradients : dict of str to (nθ, nφ, 3)
-        ``∂E/∂(D S)_jk`` for derivative names D of :data:`DERIVS` (missing = 0).
-    """
-    return grid.synthesize_adjoint_many(grid_gradients)
 
 
 class ShellEnergy:
@@ -151,13 +151,21 @@ class ShellEnergy:
         self._kw = self._kb * self._pw  # k_b times the dθ dφ weights
 
     # -- energy -------------------------------------------------------------------------------
-    def __call__(self, coeffs: NDArray[np.float64], gradient: bool = True) -> EnergyTerms:
+    def __call__(
+        self,
+        coeffs: NDArray[np.float64],
+        gradient: bool = True,
+        *,
+        contact: ContactTerm | None = None,
+    ) -> EnergyTerms:
         """Energy (and gradient) of the shell with coordinate coefficients ``coeffs``.
 
         Parameters
         ----------
         coeffs : (ncoef, 3) float
         gradient : bool
+        contact : ContactTerm, optional
+            Evaluated on the same grid; its value is ``penalty``, its gradient is included.
 
         Returns
         -------
@@ -166,19 +174,33 @@ class ShellEnergy:
         d = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
         cross = cross3(d[1], d[2])
         strain, bending, grads = self._grid_terms(d, cross, gradient)
-        grad = self.grid.synthesize_adjoint_stack(grads, DERIVS[1:]) if gradient else None
+        penalty, contact_grads = contact(d, gradient) if contact is not None else (0.0, None)
+        grad = None
+        if gradient and contact_grads is None:
+            grad = self.grid.synthesize_adjoint_stack(grads, DERIVS[1:])
+        elif gradient:
+            full = np.zeros((6, *grads.shape[1:]))
+            full[1:] = grads
+            full[:3] += contact_grads
+            grad = self.grid.synthesize_adjoint_stack(full, DERIVS)
         # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
         enclosed = float(np.vdot(d[0], cross * self._pw)) * self.orientation / 3.0
-        return EnergyTerms(strain + bending, strain, bending, grad, enclosed)
+        return EnergyTerms(strain + bending, strain, bending, grad, enclosed, penalty)
 
     def at_volume(
-        self, coeffs: NDArray[np.float64], target_volume: float, gradient: bool = True
+        self,
+        coeffs: NDArray[np.float64],
+        target_volume: float,
+        gradient: bool = True,
+        *,
+        contact: ContactTerm | None = None,
     ) -> tuple[EnergyTerms, float]:
         """Energy of the shell scaled about c₀₀ to enclose exactly ``target_volume``.
 
         ``y = c₀₀ + λ (z − c₀₀)`` with ``λ = (V0 / V(z))^(1/3)``; the gradient is with
         respect to ``z`` (chain rule through λ, ``dλ/dz = −λ² ∇V(y) / (3 V0)``), from one
-        synthesis and one transposed synthesis, like :meth:`__call__`.
+        synthesis and one transposed synthesis, like :meth:`__call__`; a ``contact`` term
+        is evaluated on ``y`` and chained the same way.
 
         Returns
         -------
@@ -201,20 +223,30 @@ class ShellEnergy:
         dy[0] = centre + lam * offset
         cross_y = cross_z * lam**2
         strain, bending, grads = self._grid_terms(dy, cross_y, gradient)
+        penalty, contact_grads = contact(dy, gradient) if contact is not None else (0.0, None)
         grad = None
         if gradient:
+            value_grad = None
+            if contact_grads is not None:
+                grads[:2] += contact_grads[1:]
+                value_grad = contact_grads[0]
             # ⟨∂E/∂y, z − c₀₀⟩ through the grid: E does not depend on the value slot
             inner = float(np.vdot(grads, dz[1:]))
+            if value_grad is not None:
+                inner += float(np.vdot(value_grad, offset))
             coef = -inner * lam**2 / (3.0 * target_volume)
             # the volume's grid gradients (value, θ, φ), scaled by coef, join λ·∂E/∂y
             pw = self._pw * (coef * third)
             combined = np.empty_like(dz)
             combined[0] = cross_y * pw
+            if value_grad is not None:
+                combined[0] += lam * value_grad
             combined[1:] = grads * lam
             combined[1] += cross3(dy[2], dy[0]) * pw
             combined[2] += cross3(dy[0], dy[1]) * pw
             grad = self.grid.synthesize_adjoint_stack(combined, DERIVS)
-        return EnergyTerms(strain + bending, strain, bending, grad, target_volume), lam
+        terms = EnergyTerms(strain + bending, strain, bending, grad, target_volume, penalty)
+        return terms, lam
 
     def _grid_terms(self, d: NDArray, cross: NDArray, gradient: bool):
         """Strain and bending energy from the grid derivatives, and their grid gradients.

@@ -31,7 +31,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.mechanics.constraints import VitellineMembrane
-from spharm_mech.mechanics.energy import ShellEnergy, area, dot3, volume
+from spharm_mech.mechanics.contact import ContactPenalty
+from spharm_mech.mechanics.energy import ShellEnergy, area, volume
 from spharm_mech.sh.basis import degree_order
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import mirror_mask
@@ -189,56 +190,6 @@ class StepResult:
     gradient_norm: float = float("nan")
 
 
-def _membrane_penalty(
-    membrane: VitellineMembrane,
-    grid,
-    coeffs,
-    reference_positions,
-    ref_area: float,
-    margin: float,
-    weights: NDArray[np.float64] | None = None,
-):
-    """Aggregated penetration ``Σ w relu(d + margin)² / A`` (µm²) and its gradient.
-
-    A point closer than ``gap − margin`` to its own undeformed position lies within the
-    offset shell, hence inside the membrane (the offset of the outline is regular for gaps
-    below its smallest concave radius), so only the others are queried.
-
-    Parameters
-    ----------
-    reference_positions : (3, nθ, nφ) float
-        Undeformed positions on ``grid`` (component-major, as :meth:`SHGrid.synthesize_stack`).
-    weights : (nθ, nφ) float, optional
-        Quadrature weights of the penalty (default ``grid.solid_angle_weights``); points with
-        weight 0 are not queried (see :func:`membrane_weights`).
-
-    Returns
-    -------
-    value : float
-    gradient : (ncoef, 3) float or None
-        None when nothing is within ``margin`` of the membrane (the gradient is zero).
-    max_distance : float
-        Largest signed distance of a queried point (−inf if none was queried).
-    """
-    pos = grid.synthesize_stack(coeffs, ("value",))[0]  # (3, nθ, nφ)
-    step = pos - reference_positions
-    weights = grid.solid_angle_weights if weights is None else weights
-    moved = (dot3(step, step) > (membrane.gap - 2.0 * margin) ** 2) & (weights > 0)
-    if not moved.any():
-        return 0.0, None, -np.inf
-    # the facet-plane distance: smooth within a facet and a deterministic function of the shell
-    dist, n = membrane.signed_distance(pos[:, moved].T, smooth=True)
-    excess = np.maximum(dist + margin, 0.0)
-    max_distance = float(dist.max())
-    if not excess.any():
-        return 0.0, None, max_distance
-    w = weights[moved]  # parameter-area weights: smooth, shape independent
-    value = float(np.sum(w * excess**2) / ref_area)
-    grad_grid = np.zeros((1, *pos.shape))
-    grad_grid[0][:, moved] = (2.0 * w * excess / ref_area) * n.T
-    return value, grid.synthesize_adjoint_stack(grad_grid, ("value",)), max_distance
-
-
 def membrane_weights(grid: SHGrid, mirror: bool) -> NDArray[np.float64]:
     """Quadrature weights of the membrane penalty on ``grid`` (nθ, nφ).
 
@@ -296,11 +247,17 @@ def minimise(
     grid = energy.grid
     orientation = energy.orientation
     ref_area = energy.reference.area
-    # the membrane is checked on a grid twice as fine as the energy's, so the surface between
-    # its points cannot bulge past the 0.01 µm tolerance of the final triangulated check
-    membrane_grid = SHGrid(grid.lmax, oversampling=2.0 * grid.oversampling)
-    reference_positions = membrane_grid.synthesize_stack(energy.reference_coeffs, ("value",))[0]
-    penalty_weights = membrane_weights(membrane_grid, getattr(free, "mirror", False))
+    contact = None
+    if membrane is not None:
+        # the penalty lives on the energy's own grid: it reuses the energy's synthesis and
+        # transposed synthesis, so a membrane-active evaluation costs little more than a free one
+        contact = ContactPenalty(
+            membrane.distance,
+            grid.synthesize_stack(energy.reference_coeffs, ("value",))[0],
+            membrane_weights(grid, getattr(free, "mirror", False)),
+            ref_area,
+            margin=2.0 * MEMBRANE_MARGIN,
+        )
     derivative_free = settings.algorithm.startswith("LN_")
     # exact volume by construction (scaling about c₀₀) unless another equality is present
     by_scaling = settings.volume_by_scaling and target_area is None
@@ -312,55 +269,25 @@ def minimise(
         "history": [],
         "best_x": None,
         "f_trace": [],
-        "penalty_weight": 0.0,
+        "max_distance": -np.inf,
     }
     t0 = time.perf_counter()
-
-    def membrane_term(coeffs, z, lam, want_gradient):
-        """Penalty weight × membrane penetration of the shell ``coeffs`` (the scaled ``z``)."""
-        value, g, max_distance = _membrane_penalty(
-            membrane,
-            membrane_grid,
-            coeffs,
-            reference_positions,
-            ref_area,
-            margin=2.0 * MEMBRANE_MARGIN,
-            weights=penalty_weights,
-        )
-        state["max_distance"] = max_distance
-        weight = state["penalty_weight"]
-        if not want_gradient or g is None:
-            return weight * value, None
-        if by_scaling:  # chain rule through y = c₀₀ + λ(z − c₀₀), λ = (V0/V(z))^(1/3)
-            g_vol = volume(coeffs, grid, orientation)[1]
-            dz = z.copy()
-            dz[0] = 0.0
-            g_z = lam * g - (np.sum(g[1:] * dz[1:]) * lam**2 / (3.0 * target_volume)) * g_vol
-            g_z[0] = g[0]
-            g = g_z
-        return weight * value, free.restrict(g) * weight
 
     def objective(y, grad):
         x = y * scale
         z = free.full(x)
         want_gradient = grad.size > 0
         if by_scaling:
-            terms, lam = energy.at_volume(z, target_volume, gradient=want_gradient)
-            coeffs = z.copy()
-            coeffs[1:] *= lam
+            terms, _ = energy.at_volume(z, target_volume, gradient=want_gradient, contact=contact)
         else:
-            terms, lam = energy(z, gradient=want_gradient), 1.0
-            coeffs = z
+            terms = energy(z, gradient=want_gradient, contact=contact)
         if not np.isfinite(terms.total):
             # a degenerate parameterisation (folded grid): stop and keep the last good iterate
             raise nlopt.ForcedStop("non-finite energy")
-        total = terms.total
+        total = terms.total + terms.penalty
         g = free.restrict(terms.gradient) if want_gradient else None
-        if membrane is not None:
-            penalty, g_pen = membrane_term(coeffs, z, lam, want_gradient)
-            total += penalty
-            if g_pen is not None:
-                g = g + g_pen
+        if contact is not None:
+            state["max_distance"] = contact.max_distance
         state["x"] = x.copy()
         if want_gradient:
             grad[:] = g * scale
@@ -372,13 +299,13 @@ def minimise(
         now = time.perf_counter()
         if settings.progress_interval and now - state["last"] >= settings.progress_interval:
             state["history"].append((state["evals"], terms.total, err))
-            contact = ""
+            touching = ""
             if membrane is not None and np.isfinite(state.get("max_distance", -np.inf)):
-                contact = f"  membrane {state['max_distance']:+.3f}um"
+                touching = f"  membrane {state['max_distance']:+.3f}um"
             log(
                 f"{label} eval {state['evals']:6d}  E={terms.total:.6e} "
                 f"(strain {terms.strain:.3e}, bending {terms.bending:.3e})  |dV|/V={err:.1e}"
-                f"{contact}  t={now - t0:.0f}s"
+                f"{touching}  t={now - t0:.0f}s"
             )
             state["last"] = now
         return total
@@ -395,7 +322,8 @@ def minimise(
     # every grid point sits at least the margin inside (penalty continuation). The aggregated
     # penetration as an augmented-Lagrangian inequality had a vanishing gradient on its own
     # boundary, and the line searches stalled whenever a large area touched the membrane.
-    state["penalty_weight"] = PENALTY_START * f0 / MEMBRANE_MARGIN**2
+    if contact is not None:
+        contact.membrane_weight = PENALTY_START * f0 / MEMBRANE_MARGIN**2
 
     def volume_constraint(y, grad):
         x = y * scale
@@ -453,7 +381,7 @@ def minimise(
     code = 1
     for level in range(PENALTY_LEVELS if membrane is not None else 1):
         if level:
-            state["penalty_weight"] *= PENALTY_GROWTH
+            contact.membrane_weight *= PENALTY_GROWTH
             state["best"], state["best_x"], state["f_trace"] = np.inf, None, []
             log(
                 f"{label} membrane: a grid point {state['max_distance']:+.3f} um from the "

@@ -1,0 +1,332 @@
+"""Contact of the shell: a fast exact signed distance to the vitelline membrane, self-contact.
+
+Membrane distance
+-----------------
+The membrane is the undeformed outline ``X0`` offset outward by the gap ``g`` along its
+normals, so (for gaps below the outline's smallest concave radius) the signed distance to
+it is ``d_M(p) = d_X0(p) − g``. :class:`MembraneDistance` tabulates ``d_M`` once per
+simulation on a regular grid (spacing ``h``, default 2.5 µm) in a band around the membrane
+and interpolates it with a tricubic B-spline: C² smooth, with an exact gradient of the
+interpolant, and a pure function of the query point (no caches, no history).
+
+Why this method (measured on the BDTNP embryo at L = 36, this 2-core machine):
+
+* exact closest-point queries (open3d, 81,920 triangles) cost 0.3–0.5 s per evaluation for
+  ~50k points, 26 µs per query, and their float32 closest points carry ~1e-5 µm noise;
+* a parametric closest-point projection on the SH surface needs the SH series at moving
+  (θ, φ): 20 µs per point per Newton iteration (``evaluate_many``), again 0.1–1 s;
+* the spline costs 0.95 ms for 12,432 points, value and gradient
+  (:mod:`spharm_mech.mechanics._spline`), and is exact to ~1e-5 µm in its valid band.
+
+Node values: the closest point on ``X0`` of each node from a local quadratic (osculating
+paraboloid, exact second fundamental form of the SH surface) at the nearest of ~40k outline
+samples, refined by Newton on that paraboloid. The cubic remainder is ~|∇κ| r³/6 with r the
+distance to the nearest sample (≤ ~1.5 µm): ≲1e-5 µm. Away from the band the values are
+clipped; a B-spline's response to that kink decays by 0.268 per node, and the band is
+:data:`BAND_NODES` nodes wider than the valid range on each side, which keeps it below 1e-4 µm.
+
+Valid range: ``−valid_inside ≤ d_M ≤ valid_outside``. Queries whose spline value lies
+above it (far outside, e.g. a wild line-search trial) or outside the table fall back to the
+closest facet plane of the triangulated membrane (open3d): deterministic, rarely used.
+Points deeper inside get a value ≤ −valid_inside (enough for a one-sided penalty).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from spharm_mech.mechanics._spline import tricubic
+from spharm_mech.sh.transform import evaluate_many
+from spharm_mech.surface.geometry import local_geometry, parameterisation_orientation
+from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
+
+#: Nodes by which the tabulated band extends beyond the valid range on each side.
+BAND_NODES = 8
+#: A fixed rotation of the outline's sample directions keeps every sample ≥ 1e-3 rad off
+#: the parameter poles, where the second fundamental form in (θ, φ) is singular.
+_SAMPLE_ROTATION_ANGLES = (0.3, 0.7, 1.1)
+
+
+def _rotation(angles: tuple[float, float, float]) -> NDArray[np.float64]:
+    a, b, c = angles
+    rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+    rx = np.array([[1, 0, 0], [0, np.cos(c), -np.sin(c)], [0, np.sin(c), np.cos(c)]])
+    return rz @ ry @ rx
+
+
+class OutlineSamples:
+    """Points of an SH outline with outward normals and local quadratic forms.
+
+    Parameters
+    ----------
+    coeffs : (ncoef, 3) float
+        The outline (µm).
+    level : int
+        Icosphere level of the sample directions (6 → 40,962 samples).
+
+    Attributes
+    ----------
+    points, normal, e1, e2 : (S, 3) float
+        Sample positions (µm), outward unit normals and an orthonormal tangent frame.
+    quad : (S, 2, 2) float
+        Second fundamental form in the (e1, e2) frame (1/µm): the outline near a sample is
+        ``p + x e1 + y e2 + ½ [x y] quad [x y]ᵀ n`` (negative along n where convex).
+    """
+
+    def __init__(self, coeffs: NDArray[np.float64], level: int = 6) -> None:
+        from spharm_mech.sh.transform import SHGrid
+
+        directions = icosphere(level)[0] @ _rotation(_SAMPLE_ROTATION_ANGLES).T
+        theta, phi = unit_vectors_to_angles(directions)
+        names = ("value", "theta", "phi", "theta2", "thetaphi", "phi2")
+        d = evaluate_many(coeffs, theta, phi, names)
+        lmax = int(round(np.sqrt(coeffs.shape[0]))) - 1
+        grid = SHGrid(lmax)
+        g = grid.synthesize_many(coeffs, ("value", "theta", "phi"))
+        orientation = parameterisation_orientation(g["value"], g["theta"], g["phi"], grid)
+        geo = local_geometry(
+            d["theta"], d["phi"], d["theta2"], d["thetaphi"], d["phi2"], orientation
+        )
+        normal = geo["normal"]
+        e1 = d["theta"] / np.linalg.norm(d["theta"], axis=1, keepdims=True)
+        e2 = np.cross(normal, e1)
+        # A maps parameter increments (dθ, dφ) to frame coordinates (x, y)
+        a = np.empty((len(theta), 2, 2))
+        a[:, 0, 0] = np.einsum("ij,ij->i", e1, d["theta"])
+        a[:, 0, 1] = np.einsum("ij,ij->i", e1, d["phi"])
+        a[:, 1, 0] = np.einsum("ij,ij->i", e2, d["theta"])
+        a[:, 1, 1] = np.einsum("ij,ij->i", e2, d["phi"])
+        second = np.empty_like(a)
+        second[:, 0, 0] = geo["L"]
+        second[:, 0, 1] = second[:, 1, 0] = geo["M"]
+        second[:, 1, 1] = geo["N"]
+        a_inv = np.linalg.inv(a)
+        self.quad = np.einsum("nji,njk,nkl->nil", a_inv, second, a_inv)
+        self.points = d["value"]
+        self.normal, self.e1, self.e2 = normal, e1, e2
+        self.tree = cKDTree(self.points)
+
+    def signed_distance(
+        self, points: NDArray[np.float64], nearest: NDArray[np.int64], iterations: int = 6
+    ) -> NDArray[np.float64]:
+        """Signed distance (µm, > 0 outside) of ``points`` (N, 3) to the outline.
+
+        Newton on the osculating paraboloid of the sample ``nearest`` (N,) of each point.
+        """
+        rel = points - self.points[nearest]
+        p = np.stack(
+            [
+                np.einsum("ij,ij->i", rel, self.e1[nearest]),
+                np.einsum("ij,ij->i", rel, self.e2[nearest]),
+            ],
+            axis=1,
+        )
+        pz = np.einsum("ij,ij->i", rel, self.normal[nearest])
+        q = self.quad[nearest]
+        w = p.copy()
+        for _ in range(iterations):
+            qw = np.einsum("nij,nj->ni", q, w)
+            height = 0.5 * np.einsum("ni,ni->n", w, qw)
+            resid = height - pz
+            grad = (w - p) + resid[:, None] * qw
+            # the 2x2 Hessian I + (Qw)(Qw)ᵀ + r Q, inverted in closed form
+            h00 = 1.0 + qw[:, 0] ** 2 + resid * q[:, 0, 0]
+            h01 = qw[:, 0] * qw[:, 1] + resid * q[:, 0, 1]
+            h11 = 1.0 + qw[:, 1] ** 2 + resid * q[:, 1, 1]
+            det = h00 * h11 - h01 * h01
+            w[:, 0] -= (h11 * grad[:, 0] - h01 * grad[:, 1]) / det
+            w[:, 1] -= (h00 * grad[:, 1] - h01 * grad[:, 0]) / det
+        qw = np.einsum("nij,nj->ni", q, w)
+        height = 0.5 * np.einsum("ni,ni->n", w, qw)
+        offset = np.concatenate([p - w, (pz - height)[:, None]], axis=1)
+        normal = np.concatenate([-qw, np.ones((len(w), 1))], axis=1)
+        sign = np.sign(np.einsum("ni,ni->n", offset, normal))
+        return sign * np.linalg.norm(offset, axis=1)
+
+
+class MembraneDistance:
+    """Tabulated signed distance to the membrane (µm, > 0 outside) with its gradient.
+
+    Parameters
+    ----------
+    coeffs : (ncoef, 3) float
+        The undeformed outline (µm).
+    gap : float
+        Membrane offset (µm).
+    spacing : float
+        Node spacing of the table (µm).
+    valid_inside, valid_outside : float
+        The range of ``d_M`` (µm) where the spline is exact (see the module docstring).
+    level : int
+        Icosphere level of the outline samples.
+    fallback : callable, optional
+        ``fallback(points (M, 3)) -> (distance (M,), normal (M, 3))`` for queries above
+        the valid range or outside the table (the facet-plane distance of
+        :class:`~spharm_mech.mechanics.constraints.VitellineMembrane`).
+    """
+
+    def __init__(
+        self,
+        coeffs: NDArray[np.float64],
+        gap: float,
+        *,
+        spacing: float = 2.5,
+        valid_inside: float = 1.0,
+        valid_outside: float = 4.0,
+        level: int = 6,
+        fallback=None,
+    ) -> None:
+        self.gap = float(gap)
+        self.spacing = float(spacing)
+        self.valid_inside = float(valid_inside)
+        self.valid_outside = float(valid_outside)
+        self.fallback = fallback
+        samples = OutlineSamples(np.asarray(coeffs, dtype=float), level)
+        band = BAND_NODES * self.spacing
+        low, high = -self.valid_inside - band, self.valid_outside + band  # in d_M
+        membrane_points = samples.points + self.gap * samples.normal
+        pad = high + 3.0 * self.spacing
+        self.origin = membrane_points.min(axis=0) - pad
+        shape = np.ceil((membrane_points.max(axis=0) + pad - self.origin) / self.spacing)
+        self.shape = tuple(int(n) + 1 for n in shape)
+        # band nodes: a Euclidean distance transform from the nodes nearest to the outline's
+        # samples (0.3 s) bounds |d_X0| to within a node; only band nodes get exact values
+        marked = np.zeros(self.shape, dtype=bool)
+        hit = np.rint((samples.points - self.origin) / self.spacing).astype(np.int64)
+        marked[hit[:, 0], hit[:, 1], hit[:, 2]] = True
+        node_distance = ndimage.distance_transform_edt(~marked) * self.spacing
+        reach = max(abs(low + self.gap), abs(high + self.gap)) + 1.5 * self.spacing
+        near = (node_distance <= reach).ravel()
+        axes = [self.origin[k] + self.spacing * np.arange(self.shape[k]) for k in range(3)]
+        nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)[near]
+        nearest = samples.tree.query(nodes, workers=-1)[1]
+        values = np.full(marked.size, np.nan)
+        values[near] = samples.signed_distance(nodes, nearest) - self.gap
+        values = values.reshape(self.shape)
+        # far nodes: outside if connected to the table's boundary, else inside
+        far = ~np.isfinite(values)
+        labels, _ = ndimage.label(far)
+        boundary = np.unique(
+            np.concatenate(
+                [
+                    labels[[0, -1]].ravel(),
+                    labels[:, [0, -1]].ravel(),
+                    labels[:, :, [0, -1]].ravel(),
+                ]
+            )
+        )
+        outside = np.isin(labels, boundary[boundary > 0])
+        values[far & outside] = high
+        values[far & ~outside] = low
+        values = np.clip(values, low, high)
+        self.coefficients = np.ascontiguousarray(
+            ndimage.spline_filter(values, order=3, mode="mirror")
+        )
+        self.table_nodes = int(np.prod(self.shape))
+        self.band_nodes = int(near.sum())
+
+    def __call__(self, points: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+        """Signed distance (N,) and its gradient (N, 3) at ``points`` (N, 3) µm.
+
+        The gradient is the outward unit normal of the membrane where the spline is used
+        (to ~1e-5) and the closest facet's normal for fallback points.
+        """
+        points = np.asarray(points, dtype=float)
+        index = (points - self.origin) / self.spacing
+        upper = np.array(self.shape) - 2.0
+        inside_table = np.all((index >= 1.0) & (index < upper), axis=1)
+        value = np.empty(points.shape[0])
+        gradient = np.empty((points.shape[0], 3))
+        if inside_table.all():
+            value, gradient = tricubic(self.coefficients, index)
+        else:
+            value[inside_table], gradient[inside_table] = tricubic(
+                self.coefficients, index[inside_table]
+            )
+        gradient /= self.spacing
+        use_fallback = ~inside_table | (value > self.valid_outside)
+        if use_fallback.any():
+            if self.fallback is None:
+                raise ValueError(
+                    f"{int(use_fallback.sum())} points lie beyond the tabulated membrane "
+                    f"distance (> {self.valid_outside} um outside) and no fallback is set"
+                )
+            value[use_fallback], gradient[use_fallback] = self.fallback(points[use_fallback])
+        return value, gradient
+
+
+class ContactPenalty:
+    """Quadratic penalties of membrane (and self-) contact on the energy's grid.
+
+    A :data:`~spharm_mech.mechanics.energy.ContactTerm`: evaluated on the derivative stack
+    the energy synthesises anyway, so contact costs no extra SH transforms.
+
+    ``P = w_M Σ_ij ω_ij relu(d_M(S_ij) + margin)² / A0`` with ω the quadrature weights
+    (half the grid with doubled weights for a mirror-symmetric shell, see
+    :func:`~spharm_mech.mechanics.solve.membrane_weights`) and A0 the reference area (µm²).
+    Points that moved less than ``gap − margin`` from their undeformed position lie within
+    the offset shell, hence inside the membrane, and are not queried.
+
+    Parameters
+    ----------
+    membrane : MembraneDistance
+    reference_positions : (3, nθ, nφ) float
+        Undeformed positions on the energy grid.
+    weights : (nθ, nφ) float
+    reference_area : float
+    margin : float
+        Penetration is counted from ``−margin`` (µm).
+    self_contact : SelfContact, optional
+    """
+
+    def __init__(
+        self,
+        membrane: MembraneDistance | None,
+        reference_positions: NDArray[np.float64],
+        weights: NDArray[np.float64],
+        reference_area: float,
+        margin: float,
+        self_contact: SelfContact | None = None,  # noqa: F821 (defined below)
+    ) -> None:
+        self.membrane = membrane
+        self.reference_positions = reference_positions
+        self.weights = weights
+        self.reference_area = float(reference_area)
+        self.margin = float(margin)
+        self.self_contact = self_contact
+        self.membrane_weight = 0.0
+        #: diagnostics of the last evaluation (read by the solver's progress lines; they do
+        #: not feed back into any value)
+        self.max_distance = -np.inf
+
+    def __call__(self, d: NDArray[np.float64], gradient: bool) -> tuple[float, NDArray | None]:
+        pos = d[0]
+        value = 0.0
+        grads = None
+        self.max_distance = -np.inf
+        if self.membrane is not None:
+            step = pos - self.reference_positions
+            reach = self.membrane.gap - self.margin
+            moved = (
+                step[0] ** 2 + step[1] ** 2 + step[2] ** 2 > reach * abs(reach)
+            ) & (self.weights > 0)
+            if moved.any():
+                dist, normal = self.membrane(pos[:, moved].T)
+                self.max_distance = float(dist.max())
+                excess = np.maximum(dist + self.margin, 0.0)
+                if excess.any():
+                    w = self.weights[moved] * (self.membrane_weight / self.reference_area)
+                    value += float(np.sum(w * excess**2))
+                    if gradient:
+                        grads = np.zeros((3, *pos.shape))
+                        grads[0][:, moved] = (2.0 * w * excess) * normal.T
+        if self.self_contact is not None:
+            sc_value, sc_grads = self.self_contact(d, gradient)
+            value += sc_value
+            if sc_grads is not None:
+                grads = sc_grads if grads is None else grads + sc_grads
+        return value, grads
