@@ -8,10 +8,12 @@ samples: config/samples.tsv
 # Folder substituted for "{data_dir}" in the samples table (the shared real data).
 data_dir: ../shared/data
 
-# Threads of the heavy rules (numpy/BLAS honour them through OMP_NUM_THREADS & co.).
+# Threads of the heavy rules (numpy/BLAS honour them: OMP_NUM_THREADS & co. and threadpoolctl).
+# simulate: 1 — threaded BLAS does not speed the mechanics' small products up, so the two
+# scenarios run side by side on 2 cores, one thread each, instead of one after the other.
 threads:
   reconstruct: 2
-  simulate: 2
+  simulate: 1
 
 # The embedded synthetic embryo (samples with points = synthetic).
 synthetic:

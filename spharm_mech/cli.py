@@ -386,6 +386,12 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``spharm-mech``."""
     parser = argparse.ArgumentParser(prog="spharm-mech", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"spharm-mech {__version__}")
+    parser.add_argument(
+        "--threads",
+        default=None,
+        help="BLAS/OpenMP threads (default: $SPHARM_MECH_THREADS, else 1: threaded BLAS on "
+        "these small products adds contention, not speed)",
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("measure", help="area, volume and curvature integrals of a .shp3 shape")
@@ -395,7 +401,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--oversampling",
         type=float,
         default=None,
-        help="quadrature nodes per (Lmax+1) in theta (default 3)",
+        help="quadrature nodes per (Lmax+1) in theta of the first grid (default 3)",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=1e-10,
+        help="relative change between successive grids (doubling the nodes) at which the "
+        "measures count as converged (default 1e-10)",
+    )
+    p.add_argument("--max-theta", type=int, default=1024, help="largest theta node count tried")
+    p.add_argument(
+        "--fixed-grid", action="store_true", help="measure on one grid only (no refinement)"
     )
     p.set_defaults(func=_cmd_measure)
 
@@ -641,6 +658,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
+        from spharm_mech.threads import limit_threads
+
+        limit_threads(args.threads)  # before any work: one BLAS thread unless asked
         return args.func(args)
     except InputError as exc:
         print(f"spharm-mech: error: {exc}", file=sys.stderr)

@@ -68,7 +68,7 @@ properties:
     default: {}
     properties:
       reconstruct: {type: integer, minimum: 1, default: 2}
-      simulate: {type: integer, minimum: 1, default: 2}
+      simulate: {type: integer, minimum: 1, default: 1}
 
   synthetic:
     description: the embedded synthetic embryo (points = synthetic in the samples table)

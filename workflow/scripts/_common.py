@@ -31,10 +31,18 @@ THREAD_VARIABLES = (
 )
 
 
-def set_threads(n: int) -> None:
-    """Let BLAS/OpenMP use ``n`` threads (call before numpy is imported)."""
-    for name in THREAD_VARIABLES:
-        os.environ[name] = str(max(1, int(n)))
+def set_threads(n: int | None) -> None:
+    """Let BLAS/OpenMP use ``n`` threads (None: ``$SPHARM_MECH_THREADS``, else 1).
+
+    The variables are set first (before numpy loads its BLAS), then
+    :func:`spharm_mech.threads.limit_threads` applies the count with threadpoolctl too.
+    """
+    if n is not None:
+        for name in THREAD_VARIABLES:
+            os.environ[name] = str(max(1, int(n)))
+    from spharm_mech.threads import limit_threads
+
+    limit_threads(None if n is None else max(1, int(n)))
 
 
 @contextlib.contextmanager
@@ -91,7 +99,12 @@ def run_script(
         description=description, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     add_arguments(parser)
-    parser.add_argument("--threads", type=int, default=1, help="BLAS/OpenMP threads")
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="BLAS/OpenMP threads (default: $SPHARM_MECH_THREADS, else 1)",
+    )
     parser.add_argument("--log", help="log file (default: the terminal)")
     args = parser.parse_args()
     set_threads(args.threads)
