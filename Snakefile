@@ -20,6 +20,7 @@ include: "workflow/rules/export.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/viewer.smk"
 include: "workflow/rules/analysis.smk"
+include: "workflow/rules/sweep.smk"
 
 
 rule all:
@@ -27,3 +28,4 @@ rule all:
     input:
         final_outputs(),
         viewer_outputs(),
+        sweep_outputs(),

@@ -237,3 +237,47 @@ properties:
         reference_curvature: {$ref: "#/$defs/reference_curvature"}
         stiffness_ratio: {$ref: "#/$defs/stiffness_ratio"}
         stretch_ratio: {$ref: "#/$defs/stretch_ratio"}
+
+  sweep:
+    description: >-
+      named parameter sweeps (spharm_mech.sweep_config): each point of the product of the
+      axes (times the explicit points) is simulated on each sample as one job;
+      results/<sample>/sweep/<name>/table.csv gathers them. null removes a sweep in an overlay.
+    type: object
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+    additionalProperties:
+      type: [object, "null"]
+      additionalProperties: false
+      properties:
+        description: {type: string}
+        scenario:
+          description: the base scenario (its events and overrides); null = the first scenario
+          type: [string, "null"]
+        samples:
+          description: samples to sweep (null = every sample of the table)
+          type: [array, "null"]
+          items: {type: string}
+          minItems: 1
+        axes:
+          description: >-
+            key -> list of values; keys: a simulation key (stiffness_ratio, legacy_stiffness,
+            gamma_steps, lmax_fit, ...), a nested one (material.thickness, solver.max_time),
+            events (a list of event lists) or events.<event name>.<event key>
+          type: object
+          propertyNames: {pattern: "^[A-Za-z0-9_.]+$"}
+          additionalProperties: {type: array, minItems: 1}
+        points:
+          description: explicit points (key -> value each), combined with every product point
+          type: array
+          minItems: 1
+          items:
+            type: object
+            propertyNames: {pattern: "^[A-Za-z0-9_.]+$"}
+        plot:
+          description: axes of the heatmaps (default the first two varying axes)
+          type: object
+          additionalProperties: false
+          properties:
+            x: {type: string}
+            y: {type: string}

@@ -1,0 +1,210 @@
+"""A sweep's gathered table, its figures and its one-line verdicts (issue 13).
+
+The table (:func:`gather`) has one row per point and γ step (columns of
+:mod:`spharm_mech.stages.sweep`). The figures:
+
+* :func:`plot_heatmaps`: furrow depth over two axes, the furrow / no-furrow class marked
+  in each cell, one panel per value combination of the other varying axes (and per γ
+  step: rows);
+* :func:`plot_depth_vs_width`: furrow depth against the active area (the width of the
+  band: ``active_fraction``), one panel per stiffness reading;
+* :func:`verdicts`: per reading, how many points form a furrow at the last γ step and
+  whether the paper's contrast holds — a dorsal band folds while the mesoderm map stays
+  unfolded at the highest γ, for the same other parameters.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+PathLike = str | os.PathLike
+
+#: Columns that describe the activity map (not "the other parameters" of a contrast).
+ACTIVITY_COLUMNS = (
+    "activity",
+    "activity_kind",
+    "band_cells",
+    "target_fraction",
+    "active_fraction",
+    "active_width_um",
+)
+
+
+def gather(tables: Sequence[PathLike]) -> pd.DataFrame:
+    """Concatenate the points' tables in the given order (point order, then γ steps)."""
+    frames = [pd.read_csv(t) for t in tables]
+    if not frames:
+        raise ValueError("a sweep needs at least one point table")
+    return pd.concat(frames, ignore_index=True)
+
+
+def last_steps(table: pd.DataFrame) -> pd.DataFrame:
+    """The row of each point's last computed γ step."""
+    return table.groupby("point", sort=False).tail(1)
+
+
+def varying(table: pd.DataFrame, axes: Sequence[str]) -> list[str]:
+    """The axis columns that take more than one value in ``table``."""
+    return [a for a in axes if a in table and table[a].astype(str).nunique() > 1]
+
+
+def _furrow(series: pd.Series) -> pd.Series:
+    return series.astype(str).str.lower() == "true"
+
+
+def plot_heatmaps(
+    table: pd.DataFrame, axes: Sequence[str], path: PathLike, *, x=None, y=None
+) -> Path:
+    """Furrow depth over two axes (default: the first two varying ones), others faceted.
+
+    Each cell shows the depth (µm) at that γ step; "F" marks a furrow, "×" a point whose
+    checks failed (not converged, membrane, volume, self-intersection), blank: not run.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    var = varying(table, axes)
+    x = x or (var[0] if var else axes[0])
+    y = y or (var[1] if len(var) > 1 else None)
+    facets = [a for a in var if a not in (x, y)]
+    groups = list(table.groupby(facets, sort=False)) if facets else [((), table)]
+    gammas = sorted(table["gamma"].dropna().unique())
+    nrow, ncol = max(len(gammas), 1), len(groups)
+    fig, axs = plt.subplots(
+        nrow, ncol, figsize=(3.6 * ncol + 1, 3.0 * nrow + 0.6), squeeze=False
+    )
+    vmax = max(float(np.nanmax(table["furrow_depth"].to_numpy(dtype=float), initial=0)), 10.0)
+    xs = list(dict.fromkeys(table[x].astype(str)))
+    ys = list(dict.fromkeys(table[y].astype(str))) if y else [""]
+    image = None
+    for j, (key, group) in enumerate(groups):
+        key = key if isinstance(key, tuple) else (key,)
+        title = ", ".join(f"{a}={v}" for a, v in zip(facets, key, strict=True))
+        for i, gamma in enumerate(gammas):
+            ax = axs[i][j]
+            depth = np.full((len(ys), len(xs)), np.nan)
+            rows = group[group["gamma"] == gamma]
+            for _, r in rows.iterrows():
+                xi = xs.index(str(r[x]))
+                yi = ys.index(str(r[y])) if y else 0
+                depth[yi, xi] = r["furrow_depth"]
+                mark = "F" if _furrow(pd.Series([r["furrow"]])).iloc[0] else ""
+                if str(r.get("status")) != "ok":
+                    mark += "×"
+                ax.text(
+                    xi, yi, f"{r['furrow_depth']:.1f}\n{mark}", ha="center", va="center",
+                    fontsize=7, color="k",
+                )
+            image = ax.imshow(depth, origin="lower", cmap="viridis", vmin=0, vmax=vmax,
+                              aspect="auto")
+            ax.set_xticks(range(len(xs)), xs, fontsize=7, rotation=30)
+            ax.set_yticks(range(len(ys)), ys, fontsize=7)
+            ax.set_xlabel(x, fontsize=8)
+            if y:
+                ax.set_ylabel(y, fontsize=8)
+            ax.set_title(f"γ = {gamma:g}" + (f"\n{title}" if title else ""), fontsize=8)
+    if image is not None:
+        fig.colorbar(image, ax=axs, shrink=0.8, label="furrow depth (µm); F = furrow")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike) -> Path:
+    """Furrow depth against the active area fraction, one panel per reading.
+
+    One line per γ step and combination of the other varying axes (activity axes
+    excluded); filled markers are furrows; the dashed line is the 10 µm threshold.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from spharm_mech.analysis.indicators import FURROW_DEPTH
+
+    readings = list(dict.fromkeys(table["reading"].astype(str)))
+    fig, axs = plt.subplots(1, len(readings), figsize=(5 * len(readings), 4), squeeze=False)
+    others = [
+        a
+        for a in varying(table, axes)
+        if a not in ACTIVITY_COLUMNS and not a.startswith("events") and a != "legacy_stiffness"
+    ]
+    for ax, reading in zip(axs[0], readings, strict=True):
+        sub = table[table["reading"].astype(str) == reading]
+        keys = [*others, "gamma"]
+        for key, group in sub.groupby(keys, sort=False):
+            key = key if isinstance(key, tuple) else (key,)
+            group = group.sort_values("active_fraction")
+            label = ", ".join(f"{a}={v:g}" if isinstance(v, float) else f"{a}={v}"
+                              for a, v in zip(keys, key, strict=True))
+            fx = 100 * group["active_fraction"].to_numpy(dtype=float)
+            fy = group["furrow_depth"].to_numpy(dtype=float)
+            (line,) = ax.plot(fx, fy, "-", lw=1, label=label)
+            furrow = _furrow(group["furrow"]).to_numpy()
+            ax.plot(fx[furrow], fy[furrow], "o", color=line.get_color())
+            ax.plot(fx[~furrow], fy[~furrow], "o", mfc="none", color=line.get_color())
+        ax.axhline(FURROW_DEPTH, ls="--", color="0.5", lw=1)
+        ax.set_xlabel("active area (% of the surface)")
+        ax.set_ylabel("furrow depth (µm)")
+        ax.set_title(f"{reading} stiffness")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def verdicts(table: pd.DataFrame, axes: Sequence[str]) -> list[str]:
+    """One line per stiffness reading (see the module docstring)."""
+    last = last_steps(table)
+    others = [
+        a
+        for a in varying(table, axes)
+        if a not in ACTIVITY_COLUMNS and not a.startswith("events") and a != "legacy_stiffness"
+    ]
+    lines = []
+    for reading, sub in last.groupby("reading", sort=False):
+        furrow = _furrow(sub["furrow"])
+        ok = sub["status"].astype(str) == "ok"
+        line = (
+            f"{reading}: {int(furrow.sum())} of {len(sub)} points form a furrow at their last "
+            f"gamma step ({int((~ok).sum())} with failed checks); deepest "
+            f"{sub['furrow_depth'].max():.1f} um"
+        )
+        kinds = set(sub["activity_kind"].astype(str))
+        if {"dorsal_band", "mesoderm"} <= kinds:
+            groups = list(sub.groupby(others, sort=False)) if others else [((), sub)]
+            holds = []
+            for key, group in groups:
+                band = group[group["activity_kind"] == "dorsal_band"]
+                meso = group[group["activity_kind"] == "mesoderm"]
+                if len(band) and len(meso):
+                    if _furrow(band["furrow"]).any() and not _furrow(meso["furrow"]).any():
+                        holds.append(key if isinstance(key, tuple) else (key,))
+            n = sum(
+                1
+                for _, g in groups
+                if {"dorsal_band", "mesoderm"} <= set(g["activity_kind"].astype(str))
+            )
+            where = "; ".join(
+                ", ".join(f"{a}={v}" for a, v in zip(others, k, strict=True)) or "all"
+                for k in holds[:4]
+            )
+            line += (
+                f"; the paper's contrast (a dorsal band folds, the mesoderm does not) holds in "
+                f"{len(holds)} of {n} parameter sets" + (f" ({where})" if holds else "")
+            )
+        lines.append(line)
+    return lines
