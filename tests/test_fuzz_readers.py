@@ -1,7 +1,7 @@
 """Fuzzing every reader (hypothesis): random bytes, truncations and mutations of valid files
 give either a correct read (finite numbers only) or an InputError, never another exception.
 
-Budget: about 20 s for the whole file on this machine (``max_examples`` per test below).
+Budget: about 15 s for the whole file on this machine (``max_examples`` per test below).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from spharm_mech.io.tracks import read_tracks
 
 #: ``FUZZ_EXAMPLES=2000`` (and ``FUZZ_RANDOM=1`` for new examples each run) hunts longer.
 FUZZ = settings(
-    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "60")),
+    max_examples=int(os.environ.get("FUZZ_EXAMPLES", "100")),
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     derandomize=not os.environ.get("FUZZ_RANDOM"),  # by default the same examples every run

@@ -362,9 +362,10 @@ def _read_delimited(path: Path, mapping_in: Mapping[str, str] | None):
     elif kind == "plain":
         stated = {"length": "um", "time": "min"}  # the plain format's convention
     numeric = numeric.rename(columns=_OUT)
-    bad = numeric[["x", "y"] + (["z"] if "z" in numeric else [])].isna().any(axis=1)
+    coords = numeric[["x", "y"] + (["z"] if "z" in numeric else [])].to_numpy(float)
+    bad = ~np.isfinite(coords).all(axis=1)
     if bad.any():
-        rows = np.flatnonzero(bad.to_numpy())[:5] + 2 + n_header
+        rows = np.flatnonzero(bad)[:5] + 2 + n_header
         raise InputError(
             f"{path}: {int(bad.sum())} rows with non-numeric coordinates "
             f"(first at lines {rows.tolist()})"
