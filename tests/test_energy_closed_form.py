@@ -20,6 +20,7 @@ from scipy import integrate
 from spharm_mech.conventions import coefficient_index
 from spharm_mech.mechanics.energy import ShellEnergy
 from spharm_mech.mechanics.material import Material
+from spharm_mech.mechanics.problem import build_problem
 from spharm_mech.mechanics.simulate import SimulationConfig, simulate
 from spharm_mech.mechanics.solve import SolverSettings
 from spharm_mech.sh.transform import SHGrid
@@ -210,3 +211,16 @@ def test_uniformly_active_sphere_energy_closed_form(legacy):
     np.testing.assert_allclose(report.coeffs[:4], _ellipsoid(r, r, r, lmax=1), atol=1e-6)
     assert abs(report.energy["strain"]) < 1e-9 * expected
     np.testing.assert_allclose(report.energy["bending"], expected, rtol=1e-12)  # reached: 7e-16
+
+
+@pytest.mark.parametrize("legacy", [False, True])
+def test_the_saved_problem_carries_the_same_closed_form(legacy):
+    """The solver-input builder (run folders' ``solver_grid.npz``) gives the same energies."""
+    r, gamma, ratio = 20.0, 20.0, 5.0
+    shape = SHShape(_ellipsoid(r, r, r, lmax=4))
+    grid = shape.grid()
+    config = SimulationConfig(gamma_steps=(gamma,), stiffness_ratio=ratio, legacy_stiffness=legacy)
+    problem = build_problem(shape, np.ones((grid.n_theta, grid.n_phi)), config)
+    bending = problem.energy(0)(shape.coeffs, gradient=False).bending
+    modulus = 16 * MU if legacy else KB
+    np.testing.assert_allclose(bending, np.pi * ratio * modulus * (1 + gamma) ** 2, rtol=1e-12)
