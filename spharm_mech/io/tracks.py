@@ -164,12 +164,14 @@ def track_options(
     allow_2d=False,
     *,
     where: str = "tracks options",
+    prefix: str = "",
 ) -> TrackOptions:
     """Options from command-line strings or a samples-table row.
 
     ``columns`` may name a YAML file (``.yaml``/``.yml``) holding ``columns`` (a mapping or
     a ``ROLE=COLUMN,…`` string) and optionally ``scale``, ``time_scale``, ``allow_2d``;
-    explicit arguments override the file's values.
+    explicit arguments override the file's values. Messages name ``where`` and the key
+    (with ``prefix``, e.g. ``tracks_`` for the samples table's ``tracks_scale``).
     """
     base: dict = {}
     if isinstance(columns, str | os.PathLike) and str(columns).lower().endswith((".yaml", ".yml")):
@@ -187,15 +189,14 @@ def track_options(
         unknown = set(base) - {"columns", "scale", "time_scale", "allow_2d"}
         if unknown:
             raise InputError(f"{path}: unknown keys {sorted(unknown)}")
-        where, columns = str(path), base.get("columns")
+        where, columns, prefix = str(path), base.get("columns"), ""
+    scale = scale if scale not in (None, "") else base.get("scale")
+    time_scale = time_scale if time_scale not in (None, "") else base.get("time_scale")
     return TrackOptions(
-        columns=parse_columns(columns, f"{where}: columns"),
-        scale=parse_scale(scale if scale is not None else base.get("scale"), f"{where}: scale"),
-        time_scale=parse_time_scale(
-            time_scale if time_scale is not None else base.get("time_scale"),
-            f"{where}: time_scale",
-        ),
-        allow_2d=_parse_bool(allow_2d or base.get("allow_2d", False), f"{where}: allow_2d"),
+        columns=parse_columns(columns, f"{where}: {prefix}columns"),
+        scale=parse_scale(scale, f"{where}: {prefix}scale"),
+        time_scale=parse_time_scale(time_scale, f"{where}: {prefix}time_scale"),
+        allow_2d=_parse_bool(allow_2d or base.get("allow_2d", False), f"{where}: {prefix}allow_2d"),
     )
 
 
