@@ -41,6 +41,12 @@ COORDINATE_COLUMNS = {"x", "y", "z", "xcoord", "ycoord", "zcoord", "position_x",
 #: Columns of ``config/samples.tsv``.
 SAMPLE_COLUMNS = ("sample", "points", "genes", "mesh", "tracks", "cells")
 
+#: Optional samples-table columns: how to read the sample's tracks file (column mapping as
+#: ``ROLE=COLUMN,...`` or a YAML file, µm per unit, minutes per unit, accept 2D tracks);
+#: see :func:`spharm_mech.io.tracks.track_options`.
+TRACK_OPTION_COLUMNS = ("tracks_columns", "tracks_scale", "tracks_time_scale", "tracks_allow_2d")
+SAMPLE_COLUMNS = (*SAMPLE_COLUMNS, *TRACK_OPTION_COLUMNS)
+
 #: Value of ``points`` selecting the embedded synthetic embryo.
 SYNTHETIC = "synthetic"
 
@@ -96,6 +102,31 @@ def sample_genes(row: Mapping) -> list[str] | None:
     return []  # a mesh carries no genes
 
 
+def sample_track_options(row: Mapping, where: str = "samples table") -> dict:
+    """The ``tracks_*`` columns of a samples row as keyword arguments of the tracks
+    comparison (``columns``, ``scale``, ``time_scale``, ``allow_2d``; JSON-able), checked.
+
+    Raises :class:`WorkflowConfigError` naming ``where`` for a bad value. The track reader
+    (and pandas) is imported only when an option is set.
+    """
+    values = [row.get(k) or "" for k in TRACK_OPTION_COLUMNS]
+    if not any(values):
+        return {}
+    from spharm_mech.errors import InputError
+    from spharm_mech.io.tracks import track_options
+
+    try:
+        opts = track_options(*values, where=where, prefix="tracks_")
+    except InputError as exc:
+        raise WorkflowConfigError(str(exc)) from None
+    return {
+        "columns": opts.columns,
+        "scale": list(opts.scale) if opts.scale else None,
+        "time_scale": opts.time_scale,
+        "allow_2d": opts.allow_2d,
+    }
+
+
 def resolve_path(value: str, data_dir: str | Path) -> str:
     """``{data_dir}`` in a samples-table path is replaced by the config's ``data_dir``."""
     return str(value).replace("{data_dir}", str(data_dir)) if value else ""
@@ -131,6 +162,9 @@ def check_samples(rows: list[dict], data_dir: str | Path) -> list[dict]:
             raise WorkflowConfigError(
                 f"samples table line {i} (sample {name!r}): 'genes' needs a 'points' file"
             )
+        if any(row[k] for k in TRACK_OPTION_COLUMNS):
+            row["tracks_columns"] = resolve_path(row["tracks_columns"], data_dir)
+            sample_track_options(row, f"samples table line {i} (sample {name!r})")
         out.append(row)
     if not out:
         raise WorkflowConfigError("samples table: no samples")

@@ -128,6 +128,12 @@ rule compare_tracks:
     params:
         compare=config["compare"],
         dt=config["analysis"]["dt"],
+        # the samples table's tracks_* columns: how to read the sample's own tracks file
+        tracks=lambda wildcards: (
+            wc.sample_track_options(SAMPLES[wildcards.sample])
+            if wildcards.source == "observed"
+            else {}
+        ),
         # synthetic observations are made in the canonical frame: no registration
         canonical=lambda wildcards: wildcards.source == "synthetic",
         mirror=lambda wildcards: scenario_params(wildcards.scenario)["mirror"],

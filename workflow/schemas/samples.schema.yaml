@@ -21,8 +21,27 @@ properties:
     description: a triangle mesh (PLY/OBJ/STL/OFF) instead of points
     type: string
   tracks:
-    description: tracked cells (TrackMate spots CSV or track_id,t,x,y,z), for the comparison stage
+    description: >-
+      tracked cells for the comparison stage: TrackMate spots CSV/TSV or XML, track_id,t,x,y,z,
+      or any table with tracks_columns
     type: string
+  tracks_columns:
+    description: >-
+      column for each role of the tracks table, "track=cell,t=time,x=x,y=y,z=z" (or frame=...),
+      or a YAML file with columns, scale, time_scale
+    type: string
+  tracks_scale:
+    description: um per unit of the tracks' x,y,z (one number or three, "0.5,0.5,2"); overrides the file's unit
+    type: string
+    pattern: "^\\s*[0-9.eE+-]+\\s*(,\\s*[0-9.eE+-]+\\s*,\\s*[0-9.eE+-]+\\s*)?$"
+  tracks_time_scale:
+    description: minutes per time unit (or frame) of the tracks; overrides the file's unit
+    type: string
+    pattern: "^\\s*[0-9.eE+-]+\\s*$"
+  tracks_allow_2d:
+    description: compare 2D tracks (all z equal) with the 3D surface anyway
+    type: string
+    enum: ["true", "false", "yes", "no", "1", "0", "True", "False"]
   cells:
     description: segmented cells (for the anisotropy comparison)
     type: string

@@ -12,7 +12,20 @@ comparison_script(
     stage="compare_tracks",
     observations=("tracks", "tracks CSV (TrackMate spots or track_id,t,x,y,z)"),
     example='{"t0": 0, "t1": 10}',
-    keys=("t0", "t1", "use_frames", "minutes_per_unit", "max_distance", "n_boot", "seed"),
+    keys=(
+        "t0",
+        "t1",
+        "use_frames",
+        "minutes_per_unit",
+        "max_distance",
+        "n_boot",
+        "seed",
+        # how to read the tracks file (samples table tracks_* columns)
+        "columns",
+        "scale",
+        "time_scale",
+        "allow_2d",
+    ),
     extra=lambda params: {"dt_sim": float(params.get("dt", 10.0))},
-    snakemake_extra=lambda s: {"dt": s.params.dt},
+    snakemake_extra=lambda s: {"dt": s.params.dt, **s.params.tracks},
 )
