@@ -349,7 +349,8 @@ def _inspect_mesh(path: Path) -> dict:
 
         n_holes = len(boundary_loops(faces))
     # manifold surface with b boundary loops: chi = 2 C - 2 g - b
-    report["genus"] = (2 * n_comp - euler - n_holes) / 2 if manifold else None
+    genus2 = 2 * n_comp - euler - n_holes
+    report["genus"] = (genus2 // 2 if genus2 % 2 == 0 else genus2 / 2) if manifold else None
     if not closed:
         warnings.append(
             f"mesh not closed: {es['n_boundary']} boundary edges"
@@ -405,10 +406,10 @@ def _time_summary(values: np.ndarray) -> dict:
     u = np.unique(values)
     steps = np.diff(u)
     return {
-        "min": float(u.min()),
-        "max": float(u.max()),
+        "min": u.min().item(),  # frames stay integers
+        "max": u.max().item(),
         "n_time_points": int(len(u)),
-        "step": float(np.median(steps)) if len(steps) else None,
+        "step": np.median(steps).item() if len(steps) else None,
         "regular": bool(np.allclose(steps, steps[0], rtol=1e-6)) if len(steps) else None,
     }
 
