@@ -239,3 +239,249 @@ def test_check_finite_walks_nested_config():
     check_finite({"a": [1.0, {"b": 2}], "c": "nan"})  # a string "nan" is not a number here
     with pytest.raises(WorkflowConfigError, match=r"^scenarios\.vf\.events\[0\]\.gamma: "):
         check_finite({"scenarios": {"vf": {"events": [{"gamma": float("inf")}]}}}, "")
+
+
+# ------------------------------------------------------------------ gene aliases
+def _field_on_sphere(tag_values: dict[str, float]) -> dict[str, np.ndarray]:
+    """Fields that are c00 + (L=1) gradients: value a + b*z/R (b given per tag)."""
+    n = (LMAX + 1) ** 2
+    out = {}
+    for tag, b in tag_values.items():
+        f = np.zeros(n)
+        f[0] = 1.0
+        f[2] = b  # y_1,0 ~ cos(theta): highest where z is
+        out[tag] = f
+    return out
+
+
+def test_align_takes_the_gene_alias_like_the_activity_maps(tmp_path, capsys):
+    c = sphere_coeffs()
+    c[3, 0] *= 1.5  # an ellipsoid, long along x, so the pose is defined
+    c[1, 1] *= 1.1
+    shape = write_shape(tmp_path / "s.shp3", c, _field_on_sphere({"sna__6": 0.5, "Dfd__6": 0.1}))
+    out = tmp_path / "a.shp3"
+    rc, _, err = run(["align", shape, "-o", out, "--ventral-field", "sna"], capsys)
+    assert rc == 0, err
+    from spharm_mech.io.shp3 import read_shp3
+
+    aligned = read_shp3(out)
+    # sna is highest at +z in the input; ventral is -z in the canonical frame
+    g = aligned.grid()
+    z = g.synthesize(aligned.coeffs[:, 2])
+    sna = g.synthesize(aligned.fields["sna__6"])
+    assert np.corrcoef(z.ravel(), sna.ravel())[0, 1] < -0.9
+    rc, _, err = run(["align", shape, "-o", tmp_path / "b.shp3", "--ventral-field", "snoo"], capsys)
+    assert_one_line_error(rc, err, "s.shp3", "no field 'snoo'", "sna__6")
+
+
+def test_from_points_alignment_fields_take_aliases():
+    from spharm_mech.errors import InputError
+    from spharm_mech.fit.pipeline import resolve_field
+
+    names = ["sna__6", "twi__6", "Dfd__6", "dorsal__6"]
+    assert resolve_field(names, "snail", ("sna",), "d-v") == "sna__6"
+    assert resolve_field(names, "dl", ("sna",), "d-v") == "dorsal__6"
+    assert resolve_field(names, "Dfd__6", ("Dfd",), "a-p") == "Dfd__6"
+    with pytest.raises(InputError, match="a-p axis: no field 'eve'"):
+        resolve_field(names, "eve", ("Dfd",), "a-p")
+
+
+def test_plot_takes_the_gene_alias(tmp_path, capsys):
+    shape = write_shape(tmp_path / "s.shp3", sphere_coeffs(), _field_on_sphere({"sna__6": 0.5}))
+    rc, _, err = run(
+        ["plot", shape, "-o", tmp_path / "fig", "--field", "sna", "--level", "2"], capsys
+    )
+    assert rc == 0, err
+    assert (tmp_path / "fig" / "map_sna.png").stat().st_size > 0
+    rc, _, err = run(["plot", shape, "-o", tmp_path / "fig2", "--field", "eve"], capsys)
+    assert_one_line_error(rc, err, "s.shp3", "no field 'eve'")
+    assert not (tmp_path / "fig2").exists()
+
+
+# ------------------------------------------------------------------ point clouds
+def _ellipsoid_points(n: int, axes=(250.0, 90.0, 90.0), seed: int = 0) -> np.ndarray:
+    u = np.random.default_rng(seed).normal(size=(n, 3))
+    return u / np.linalg.norm(u, axis=1)[:, None] * np.asarray(axes)
+
+
+def _write_points(path: Path, xyz: np.ndarray, header: str = "x,y,z") -> Path:
+    np.savetxt(path, xyz, delimiter=",", header=header, comments="", fmt="%.6f")
+    return path
+
+
+def test_two_embryos_in_one_file_are_refused_with_the_cluster_sizes(tmp_path, capsys):
+    one = _ellipsoid_points(1500)
+    two = _ellipsoid_points(900, seed=1) + [1000.0, 0.0, 0.0]
+    src = _write_points(tmp_path / "two.csv", np.vstack([one, two]))
+    out = tmp_path / "s.shp3"
+    rc, _, err = run(["from-points", src, "-o", out, "--no-align"], capsys)
+    assert_one_line_error(rc, err, "two.csv", "2 separate clusters", "1500, 900 points")
+    assert not out.exists()
+
+
+def test_one_embryo_with_a_few_stray_points_is_one_cluster():
+    from spharm_mech.io.points import cluster_sizes
+
+    xyz = np.vstack([_ellipsoid_points(2000), [[900.0, 0, 0], [901.0, 0, 0]]])
+    sizes, link = cluster_sizes(xyz)
+    assert sizes.tolist() == [2000, 2]  # the stray pair is its own group, and small
+    assert 0 < link < 100
+
+
+def test_nan_row_is_reported_by_file_line_counting_header_and_blank_lines(tmp_path, capsys):
+    lines = ["x,y,z,sna"] + [f"{x:.4f},{y:.4f},{z:.4f},1" for x, y, z in _ellipsoid_points(300)]
+    lines.insert(4, "")  # a blank line 5: pandas skips it
+    lines[9] = "1.0,nan,2.0,1"  # file line 10
+    lines[12] = "1.0,2.0,3.0,"  # file line 13: an empty gene cell
+    src = tmp_path / "p.csv"
+    src.write_text("\n".join(lines) + "\n")
+    rc, _, err = run(["from-points", src, "-o", tmp_path / "s.shp3"], capsys)
+    assert_one_line_error(rc, err, "p.csv", "NaN/inf or empty coordinates", "first at line 10")
+    lines[9] = "1.0,0.0,2.0,1"
+    src.write_text("\n".join(lines) + "\n")
+    rc, _, err = run(["from-points", src, "-o", tmp_path / "s.shp3"], capsys)
+    assert_one_line_error(rc, err, "p.csv", "gene column 'sna'", "first at line 13")
+    lines[12] = "abc,2.0,3.0,1"
+    src.write_text("\n".join(lines) + "\n")
+    rc, _, err = run(["from-points", src, "-o", tmp_path / "s.shp3"], capsys)
+    assert_one_line_error(rc, err, "p.csv:13:", "non-numeric value 'abc'")
+
+
+def test_needle_cloud_says_the_surface_did_not_close_and_suggests_a_spacing(tmp_path, capsys):
+    # 500 um long, 8 um thick: the default grid (extent/200 = 2.5 um) spans it 3 times
+    src = _write_points(tmp_path / "needle.csv", _ellipsoid_points(3000, (250.0, 4.0, 4.0)))
+    out = tmp_path / "s.shp3"
+    rc, _, err = run(["from-points", src, "-o", out, "--lmax", "4"], capsys)
+    assert_one_line_error(
+        rc, err, "needle.csv", "could not close the surface at spacing 2.5 um", "--spacing 0.8"
+    )
+    assert "holes" not in err and not out.exists()
+
+
+def test_very_elongated_surface_is_one_line_not_a_traceback(tmp_path, capsys):
+    src = _write_points(tmp_path / "rod.csv", _ellipsoid_points(3000, (250.0, 15.0, 15.0)))
+    rc, _, err = run(["from-points", src, "-o", tmp_path / "s.shp3", "--lmax", "4"], capsys)
+    assert_one_line_error(rc, err, "rod.csv", "could not map the surface onto the sphere", ":1)")
+
+
+# ------------------------------------------------------------------ compare-tracks
+@pytest.fixture(scope="module")
+def small_embryo(tmp_path_factory) -> tuple[Path, Path]:
+    """A small embryo shape (reference = deformed: zero simulated flow) and an identity
+    transform file."""
+    from spharm_mech.synthetic.embryo import synthetic_embryo
+
+    folder = tmp_path_factory.mktemp("embryo")
+    write_shp3(synthetic_embryo(lmax=8, n_nuclei=300, seed=0).shape, folder / "e.shp3")
+    identity = folder / "identity.json"
+    identity.write_text(json.dumps({"rotation": np.eye(3).tolist(), "translation": [0, 0, 0]}))
+    return folder / "e.shp3", identity
+
+
+def _tracks(path: Path, shape_path: Path, outside: tuple[int, ...] = (), frames=False) -> Path:
+    """Three plain tracks on the surface (two time points, 1 um/min along x); the tracks
+    in ``outside`` sit 50 % beyond it."""
+    from spharm_mech.io.shp3 import read_shp3
+
+    p = read_shp3(shape_path).positions(np.array([1.0, 1.3, 2.0]), np.array([0.5, 0.9, 2.0]))
+    rows = ["TRACK_ID,FRAME,POSITION_X,POSITION_Y,POSITION_Z" if frames else "track_id,t,x,y,z"]
+    for k in range(3):
+        q = p[k] * (1.5 if k in outside else 1.0)
+        rows += [f"{k},{t},{q[0] + t},{q[1]},{q[2]}" for t in (0, 5)]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    "options, needles",
+    [
+        (["--minutes-per-unit", "0"], ["minutes_per_unit (--minutes-per-unit)", "> 0", "0.0"]),
+        (["--minutes-per-unit", "-2"], ["minutes_per_unit", "-2.0"]),
+        (["--minutes-per-unit", "nan"], ["minutes_per_unit", "nan"]),
+        (["--t0", "5", "--t1", "0"], ["t1 (--t1) = 0 must be after t0 (--t0) = 5"]),
+        (["--n-boot", "-1"], ["n_boot (--n-boot) must be an integer >= 0"]),
+        (["--dt-sim", "0"], ["dt_sim (--dt-sim)"]),
+        (["--max-distance", "-1"], ["max_distance (--max-distance)"]),
+    ],
+)
+def test_bad_comparison_options_are_one_line_and_write_nothing(
+    tmp_path, capsys, small_embryo, options, needles
+):
+    shape, identity = small_embryo
+    tracks = _tracks(tmp_path / "t.csv", shape)
+    out = tmp_path / "cmp"
+    argv = ["compare-tracks", shape, shape, tracks, "-o", out, "--t0", "0", "--t1", "5"]
+    rc, _, err = run([*argv, "--transform", identity, *options], capsys)
+    assert_one_line_error(rc, err, *needles)
+    assert not out.exists()
+
+
+def test_compare_tracks_with_a_single_usable_track_writes_its_figures(
+    tmp_path, capsys, small_embryo
+):
+    shape, identity = small_embryo
+    tracks = _tracks(tmp_path / "t.csv", shape, outside=(1, 2))
+    out = tmp_path / "cmp"
+    argv = ["compare-tracks", shape, shape, tracks, "-o", out, "--t0", "0", "--t1", "5"]
+    rc, _, err = run([*argv, "--transform", identity, "--n-boot", "10"], capsys)
+    assert rc == 0, err
+    report = json.loads((out / "report.json").read_text())
+    assert report["tracks_used"] == 3 and report["tracks_far_from_surface"] == 2
+    assert (out / "flow.png").stat().st_size > 0
+
+
+def test_flow_figure_of_one_point(tmp_path):
+    from spharm_mech.analysis.plots import figure_flow
+
+    pos = np.array([[100.0, 20.0, 60.0]])
+    vec = np.array([[0.5, 0.0, -0.2]])
+    figure_flow(tmp_path / "flow.png", pos, [("observed", vec), ("simulated", vec * 0)])
+    assert (tmp_path / "flow.png").stat().st_size > 0
+
+
+def test_frames_only_assumption_is_printed_on_stderr(tmp_path, capsys, small_embryo):
+    shape, identity = small_embryo
+    tracks = _tracks(tmp_path / "t.csv", shape, frames=True)
+    out = tmp_path / "cmp"
+    argv = ["compare-tracks", shape, shape, tracks, "-o", out, "--t0", "0", "--t1", "5"]
+    rc, stdout, err = run([*argv, "--frames", "--transform", identity, "--n-boot", "5"], capsys)
+    if rc == 2 and "--scale" in err:  # TrackMate without units: the length scale is asked for
+        rc, stdout, err = run(
+            [*argv, "--frames", "--transform", identity, "--n-boot", "5", "--scale", "1"], capsys
+        )
+    assert rc == 0, err
+    assert "assuming 1 min per frame" in err and "assuming" not in stdout
+    assert "assuming 1 min per frame" in (out / "report.json").read_text()
+
+
+def test_workflow_script_prints_bad_input_as_one_line(tmp_path, small_embryo):
+    """What a samples-table tracks file with bad content gives in a job: one line, no
+    traceback, in the log and on the console."""
+    shape, identity = small_embryo
+    tracks = tmp_path / "bad.csv"
+    tracks.write_text("track_id,t,x,y,z\n1,0,1,2,3\n1,zero,1,2,3\n")
+    log = tmp_path / "job.log"
+    res = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "workflow" / "scripts" / "compare_tracks.py"),
+            str(shape),
+            str(shape),
+            str(tracks),
+            "-o",
+            str(tmp_path / "cmp"),
+            "--params",
+            json.dumps({"t0": 0, "t1": 5, "transform": str(identity)}),
+            "--log",
+            str(log),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("spharm-mech: error: "), res.stderr
+    assert "bad.csv" in lines[0] and "Traceback" not in log.read_text()
+    assert lines[0] in log.read_text()

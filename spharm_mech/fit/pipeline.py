@@ -33,6 +33,7 @@ from spharm_mech.fit.lsq import (
     normal_equations,
     solve_normal_equations,
 )
+from spharm_mech.genes import find_field
 from spharm_mech.surface.shape import SHShape
 
 
@@ -122,9 +123,7 @@ def resolve_field(
     if requested is None:
         return None
     if requested != "auto":
-        if requested not in names:
-            raise InputError(f"no field {requested!r} to orient the {role} axis; fields: {names}")
-        return requested
+        return find_field(requested, names, f"{role} axis")  # sna finds sna__6
     rules = (
         lambda n, c: n == c,
         lambda n, c: n.lower() == c.lower(),

@@ -92,6 +92,7 @@ def validate_points(
     min_points: int = 100,
     duplicate_tol: float = 1e-9,
     planarity_tol: float = 1e-3,
+    lines: np.ndarray | None = None,
 ) -> PointCloud:
     """Check a point set and wrap it as a :class:`PointCloud`.
 
@@ -111,6 +112,9 @@ def validate_points(
     planarity_tol : float
         The cloud is degenerate (planar or collinear) when its smallest
         principal singular value is below ``planarity_tol`` × the largest.
+    lines : (N,) int, optional
+        File line (1-based, counting the header) of each point, for the messages;
+        without it points are named by 1-based position ("point 7").
 
     Returns
     -------
@@ -125,11 +129,15 @@ def validate_points(
     if xyz.ndim != 2 or xyz.shape[1] != 3:
         raise InputError(f"{source}: expected (N, 3) coordinates, got shape {xyz.shape}")
     n = xyz.shape[0]
+
+    def at(i: int) -> str:
+        return f"line {int(lines[i])}" if lines is not None else f"point {i + 1}"
+
     bad = ~np.isfinite(xyz).all(axis=1)
     if bad.any():
         raise InputError(
-            f"{source}: {int(bad.sum())} point(s) with NaN/inf coordinates "
-            f"(first at row {int(np.flatnonzero(bad)[0])})"
+            f"{source}: {int(bad.sum())} point(s) with NaN/inf or empty coordinates "
+            f"(first at {at(int(np.flatnonzero(bad)[0]))})"
         )
     if n < min_points:
         raise InputError(f"{source}: only {n} points, at least {min_points} required")
@@ -142,7 +150,8 @@ def validate_points(
                 f"{source}: gene column '{name}' has {v.shape[0]} values for {n} points"
             )
         if not np.isfinite(v).all():
-            raise InputError(f"{source}: gene column '{name}' contains NaN/inf")
+            first = at(int(np.flatnonzero(~np.isfinite(v))[0]))
+            raise InputError(f"{source}: gene column '{name}' contains NaN/inf (first at {first})")
         out_genes[str(name)] = v
 
     extent = float(np.linalg.norm(xyz.max(axis=0) - xyz.min(axis=0)))
@@ -151,7 +160,15 @@ def validate_points(
     if dup.any():
         i0 = int(np.flatnonzero(dup)[0])
         raise InputError(
-            f"{source}: {int(dup.sum())} duplicate point(s) (e.g. rows {i0} and {int(j[i0, 1])})"
+            f"{source}: {int(dup.sum())} duplicate point(s) (e.g. {at(i0)} and {at(int(j[i0, 1]))})"
+        )
+
+    sizes, link = cluster_sizes(xyz)
+    if len(sizes) > 1 and sizes[1] >= max(10, 0.01 * n):
+        shown = ", ".join(str(int(c)) for c in sizes[:5]) + (" ..." if len(sizes) > 5 else "")
+        raise InputError(
+            f"{source}: the points form {len(sizes)} separate clusters ({shown} points, more "
+            f"than {link:.3g} um apart): one embryo per file, split it"
         )
 
     # Singular values of the centred cloud: a tiny smallest one means all
@@ -163,6 +180,44 @@ def validate_points(
             f"values {s[0]:.3g}, {s[1]:.3g}, {s[2]:.3g}"
         )
     return PointCloud(xyz=xyz, genes=out_genes, source=source)
+
+
+def cluster_sizes(xyz: np.ndarray, *, k: int = 8, gap: float = 5.0) -> tuple[np.ndarray, float]:
+    """Sizes of the groups of points joined by near-neighbour links, largest first.
+
+    Each point links to its ``k`` nearest neighbours that lie within ``gap`` × the
+    median nearest-neighbour distance. Nuclei of one embryo are evenly spaced, so
+    they form one group; a second embryo in the same file (or a far cluster of
+    debris) forms another.
+
+    Parameters
+    ----------
+    xyz : (N, 3) float
+        Positions, µm; finite, N ≥ 2.
+    k : int
+        Neighbours linked per point.
+    gap : float
+        Longest link, in median nearest-neighbour distances.
+
+    Returns
+    -------
+    sizes : (C,) int
+        Points per group, descending.
+    link : float
+        The longest link allowed (µm).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(xyz)
+    k = min(k, n - 1)
+    d, j = cKDTree(xyz).query(xyz, k=k + 1)
+    link = gap * float(np.median(d[:, 1]))
+    keep = (d[:, 1:] <= link).ravel()
+    rows = np.repeat(np.arange(n), k)[keep]
+    graph = coo_matrix((np.ones(rows.size), (rows, j[:, 1:].ravel()[keep])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    return np.sort(np.bincount(labels))[::-1], link
 
 
 # --------------------------------------------------------------------------- readers
@@ -193,7 +248,22 @@ def _read_table(path: Path) -> pd.DataFrame:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(f"{path}: cannot parse table ({msg})") from None
     df.columns = [str(c).strip() for c in df.columns]
+    df.attrs["lines"] = _data_lines(path, len(df))
     return df
+
+
+def _data_lines(path: Path, n_rows: int) -> np.ndarray:
+    """File line (1-based, the header is line 1) of each data row.
+
+    pandas skips blank lines, so row i is not always line i + 2: count the
+    non-blank lines after the header. If that does not match the row count
+    (quoted newlines, say), fall back to i + 2.
+    """
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        text = fh.read().splitlines()
+    header = next((k for k, line in enumerate(text) if line.strip()), 0)
+    lines = np.array([k + 1 for k in range(header + 1, len(text)) if text[k].strip()])
+    return lines if len(lines) == n_rows else np.arange(n_rows) + header + 2
 
 
 def _numeric_column(df: pd.DataFrame, col: str, path: Path) -> np.ndarray:
@@ -202,8 +272,9 @@ def _numeric_column(df: pd.DataFrame, col: str, path: Path) -> np.ndarray:
     text = values != values
     text &= df[col].notna().to_numpy()
     if text.any():
-        first = df[col].iloc[int(np.flatnonzero(text)[0])]
-        raise InputError(f"{path}: column '{col}' has non-numeric value {first!r}")
+        i = int(np.flatnonzero(text)[0])
+        line = int(df.attrs["lines"][i]) if "lines" in df.attrs else i + 2
+        raise InputError(f"{path}:{line}: column '{col}' has non-numeric value {df[col].iloc[i]!r}")
     return values
 
 
@@ -242,7 +313,9 @@ def read_table_points(path: PathLike, *, min_points: int = 100) -> PointCloud:
         coord_cols.append(found)
     xyz = np.column_stack([_numeric_column(df, c, p) for c in coord_cols])
     genes = {c: _numeric_column(df, c, p) for c in df.columns if c not in coord_cols}
-    return validate_points(xyz, genes, source=str(p), min_points=min_points)
+    return validate_points(
+        xyz, genes, source=str(p), min_points=min_points, lines=df.attrs["lines"]
+    )
 
 
 def read_ply_points(path: PathLike, *, min_points: int = 100) -> PointCloud:
@@ -297,7 +370,8 @@ def read_gene_table(path: PathLike) -> dict[str, np.ndarray]:
     genes = {c: _numeric_column(df, c, p) for c in df.columns}
     for name, v in genes.items():
         if not np.isfinite(v).all():
-            raise InputError(f"{p}: gene column '{name}' contains NaN/inf or empty cells")
+            line = int(df.attrs["lines"][int(np.flatnonzero(~np.isfinite(v))[0])])
+            raise InputError(f"{p}:{line}: gene column '{name}' contains NaN/inf or empty cells")
     return genes
 
 

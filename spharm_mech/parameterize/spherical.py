@@ -45,11 +45,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from spharm_mech.errors import InputError
+
 from ._geometry import FloatArray, IntArray, check_closed_genus0, signed_volumes, vertex_areas
 from .area import relax_area
 from .conformal import conformal_map
 from .mobius import mobius_normalize
 from .quality import map_quality
+
+
+class SphereMapError(InputError, RuntimeError):
+    """No fold-over-free starting map: a mesh too elongated for the conformal start.
+
+    A RuntimeError as before, and an :class:`InputError` because the input's shape
+    is the cause, so command-line faces print it as one line.
+    """
 
 
 @dataclass(frozen=True)
@@ -134,9 +144,10 @@ def parameterize_sphere(
     ------
     ValueError
         If the mesh fails a check (message says which).
-    RuntimeError
-        If no fold-over-free starting map can be built (never observed on
-        meshes that pass the checks).
+    SphereMapError
+        If no fold-over-free starting map can be built: on very elongated meshes
+        (~15:1 and beyond) the conformal map crowds the ends into a few
+        float-precision rounding errors.
     """
     t0 = time.perf_counter()
     verts = np.asarray(verts, dtype=float)
@@ -151,7 +162,13 @@ def parameterize_sphere(
         sphere, info = conformal_map(verts, faces, weights="uniform")
         weights_used = "uniform"
         if np.any(signed_volumes(sphere, faces) <= 0):
-            raise RuntimeError("could not build a fold-over-free initial spherical map")
+            c = verts - verts.mean(axis=0)
+            ext = np.ptp(c @ np.linalg.svd(c, full_matrices=False)[2].T, axis=0)
+            raise SphereMapError(
+                "could not map the surface onto the sphere without fold-overs: the conformal "
+                f"start fails on very elongated shapes (principal extents "
+                f"{' x '.join(f'{e:.3g}' for e in ext)} um, {ext[0] / ext[-1]:.0f}:1)"
+            )
     t1 = time.perf_counter()
 
     balanced, n_mobius = mobius_normalize(sphere, vertex_areas(verts, faces))

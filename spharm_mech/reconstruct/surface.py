@@ -111,6 +111,31 @@ def _simplify(v, f, target_triangles, relax_iterations):
     return v, orient_outward(v, f)
 
 
+def _not_closed(exc: MeshCheckError, xyz: np.ndarray, spacing: float, name: str) -> MeshCheckError:
+    """The 'closed' failure of a surfaced cloud, said as what it is, with a spacing to try.
+
+    The isosurface of an implicit function has no holes of its own: boundary edges
+    mean the surface did not close at this grid step, typically because the cloud
+    is only a few grid steps across somewhere (a needle, a thin sheet).
+    """
+    centred = xyz - xyz.mean(axis=0)
+    axes = np.linalg.svd(centred, full_matrices=False)[2]
+    thinnest = float(np.ptp(centred @ axes[-1]))  # extent along the shortest principal axis
+    steps = thinnest / spacing
+    if steps < 8:  # ~10 grid steps across the thinnest part
+        hint = f"try --spacing {thinnest / 10:.2g}"
+    else:  # fine enough already: the points are too sparse for the shape; bridge them
+        hint = f"the points may be too sparse for so thin a shape; try --spacing {2 * spacing:.2g}"
+    return MeshCheckError(
+        f"{name}: could not close the surface at spacing {spacing:.3g} um "
+        f"({exc.report.get('n_boundary_edges', 'some')} open edges; the cloud is "
+        f"{thinnest:.3g} um across at its thinnest, {steps:.1f} grid steps): {hint} "
+        "(workflow: reconstruct.spacing)",
+        "closed",
+        exc.report,
+    )
+
+
 def reconstruct_surface(
     points: PointCloud | np.ndarray,
     *,
@@ -217,6 +242,8 @@ def reconstruct_surface(
                 except MeshCheckError:
                     continue
             else:
+                if exc.check == "closed":
+                    raise _not_closed(exc, xyz, spacing, name) from None
                 raise exc from None
         lap("check")
     timings["total"] = float(sum(timings.values()))

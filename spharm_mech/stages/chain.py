@@ -22,6 +22,7 @@ from spharm_mech.errors import InputError
 from spharm_mech.fit.config import ReconstructConfig
 from spharm_mech.fit.fields import transfer_fields
 from spharm_mech.fit.pipeline import align_shape, fit_mesh, outline_mesh
+from spharm_mech.genes import find_field
 from spharm_mech.io.points import PointCloud
 from spharm_mech.surface.shape import SHShape
 
@@ -132,10 +133,8 @@ def _check_alignment_fields(names: list[str], config: ReconstructConfig, source:
     if not config.align:
         return
     for requested, role in ((config.ventral_field, "d-v"), (config.anterior_field, "a-p")):
-        if requested not in (None, "auto") and requested not in names:
-            raise InputError(
-                f"{source}: no field {requested!r} to orient the {role} axis; fields: {names}"
-            )
+        if requested not in (None, "auto"):
+            find_field(requested, names, f"{source}: {role} axis")  # gene aliases allowed
 
 
 def _quiet(_: str) -> None:
@@ -148,17 +147,22 @@ def _parameterize(
     config: ReconstructConfig,
     timings: dict,
     say: Progress,
+    source: str = "surface",
 ):
     """Sphere map with its progress line; refuses a map with flipped triangles."""
     from spharm_mech.parameterize import parameterize_sphere
+    from spharm_mech.parameterize.spherical import SphereMapError
 
     t = time.perf_counter()
-    smap = parameterize_sphere(
-        verts,
-        faces,
-        area_iterations=config.area_iterations,
-        conformal_weight=config.conformal_weight,
-    )
+    try:
+        smap = parameterize_sphere(
+            verts,
+            faces,
+            area_iterations=config.area_iterations,
+            conformal_weight=config.conformal_weight,
+        )
+    except SphereMapError as exc:
+        raise InputError(f"{source}: {exc}") from None
     timings["parameterize"] = time.perf_counter() - t
     q = smap.quality
     if q["flipped_triangles"] != 0:
@@ -216,7 +220,7 @@ def shape_from_points(
         f"{len(surf.verts)} vertices, {len(surf.faces)} triangles, Euler {chk.get('euler')}, "
         f"area {chk.get('area', float('nan')):.6g} um^2, volume {chk.get('volume', 0):.6g} um^3"
     )
-    smap = _parameterize(surf.verts, surf.faces, config, timings, say)
+    smap = _parameterize(surf.verts, surf.faces, config, timings, say, points.source)
 
     t = time.perf_counter()
     vertex_fields, transfer = transfer_fields(
@@ -356,7 +360,7 @@ def shape_from_mesh(
         f"triangles, Euler {prep['euler']}, area {prep['area']:.6g} um^2, "
         f"volume {prep['volume']:.6g} um^3"
     )
-    smap = _parameterize(verts, faces, config, timings, say)
+    smap = _parameterize(verts, faces, config, timings, say, name)
     t = time.perf_counter()
     shape, _ = fit_mesh(
         verts,

@@ -189,26 +189,32 @@ def plot_shape(
     list of Path
         ``map_<field>.png`` and ``view3d_<field>.png`` per field.
     """
+    from spharm_mech.genes import find_field, matching_fields
     from spharm_mech.io.shp3 import read_shp3
     from spharm_mech.plot.maps import DERIVED_QUANTITIES, plot_angular_maps
     from spharm_mech.plot.view3d import plot_embryo_3d
 
     shape = read_shp3(shape_path)
     if not fields:
-        fields = [next((f for f in ("sna", "twi") if f in shape.fields), "mean_curvature")]
+        found = [g for g in ("sna", "twi") if len(matching_fields(g, shape.fields)) == 1]
+        fields = found[:1] or ["mean_curvature"]
+    # requested name -> field tag, with gene aliases (sna finds sna__6); files keep the name
+    tags = {}
     for name in fields:
-        if name not in shape.fields and name not in DERIVED_QUANTITIES:
-            raise InputError(
-                f"{shape_path}: no field {name!r}; fields are {shape.field_names} "
-                f"(or one of {list(DERIVED_QUANTITIES)})"
-            )
+        if name in DERIVED_QUANTITIES and name not in shape.fields:
+            tags[name] = name
+            continue
+        try:
+            tags[name] = find_field(name, shape.fields, str(shape_path))
+        except InputError as exc:
+            raise InputError(f"{exc} (or one of {list(DERIVED_QUANTITIES)})") from None
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name in fields:
+    for name, tag in tags.items():
         safe = "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
-        paths.append(plot_angular_maps(shape, [name], out / f"map_{safe}.png"))
-        paths.append(plot_embryo_3d(shape, name, out / f"view3d_{safe}.png", level=level))
+        paths.append(plot_angular_maps(shape, [tag], out / f"map_{safe}.png"))
+        paths.append(plot_embryo_3d(shape, tag, out / f"view3d_{safe}.png", level=level))
     return paths
 
 
