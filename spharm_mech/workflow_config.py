@@ -39,7 +39,7 @@ DEFAULT_EVENT_GENES = {
 COORDINATE_COLUMNS = {"x", "y", "z", "xcoord", "ycoord", "zcoord", "position_x", "position_y"}
 
 #: Columns of ``config/samples.tsv``.
-SAMPLE_COLUMNS = ("sample", "points", "genes", "mesh", "tracks", "cells")
+SAMPLE_COLUMNS = ("sample", "points", "genes", "mesh", "shape", "tracks", "cells")
 
 #: Optional samples-table columns: how to read the sample's tracks file (column mapping as
 #: ``ROLE=COLUMN,...`` or a YAML file, µm per unit, minutes per unit, accept 2D tracks);
@@ -90,6 +90,8 @@ def header_columns(path: str | Path) -> list[str]:
 def sample_genes(row: Mapping) -> list[str] | None:
     """Gene names a sample provides, or None if unknown (PLY points: not checked here)."""
     points = row.get("points") or ""
+    if row.get("shape"):
+        return shp3_field_names(row["shape"])
     if points == SYNTHETIC:
         return list(SYNTHETIC_GENES)
     if row.get("genes"):
@@ -100,6 +102,19 @@ def sample_genes(row: Mapping) -> list[str] | None:
         cols = header_columns(points)
         return [c for c in cols if c.lower() not in COORDINATE_COLUMNS]
     return []  # a mesh carries no genes
+
+
+def shp3_field_names(path: str | Path) -> list[str]:
+    """Field names of a ``.shp3`` file from its tag line (the columns after x, y, z)."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for _ in range(20):  # the tag line follows the three header lines (and a blank)
+            line = fh.readline()
+            if not line:
+                break
+            tags = [t.strip().rstrip("]") for t in line.split("\t") if t.strip()]
+            if tags[:3] == ["x", "y", "z"]:
+                return tags[3:]
+    raise WorkflowConfigError(f"{path}: no tag line 'x y z ...' in the .shp3 header")
 
 
 def sample_track_options(row: Mapping, where: str = "samples table") -> dict:
@@ -146,11 +161,12 @@ def check_samples(rows: list[dict], data_dir: str | Path) -> list[dict]:
         if name in seen:
             raise WorkflowConfigError(f"samples table line {i}: duplicate sample {name!r}")
         seen.add(name)
-        if bool(row["points"]) == bool(row["mesh"]):
+        if sum(bool(row[k]) for k in ("points", "mesh", "shape")) != 1:
             raise WorkflowConfigError(
-                f"samples table line {i} (sample {name!r}): give exactly one of 'points' or 'mesh'"
+                f"samples table line {i} (sample {name!r}): give exactly one of 'points', "
+                "'mesh' or 'shape'"
             )
-        for key in ("points", "genes", "mesh", "tracks", "cells"):
+        for key in ("points", "genes", "mesh", "shape", "tracks", "cells"):
             if not row[key] or row[key] == SYNTHETIC:
                 continue
             row[key] = resolve_path(row[key], data_dir)

@@ -11,7 +11,9 @@
 #     no accounting database; pid files, state and spool under a temp dir);
 #  3. starts munged (unless a munged already answers), slurmctld and slurmd as background
 #     daemons, records their PIDs, and waits until sinfo shows the node idle;
-#  4. runs the default target of config/test.yaml twice in two temp dirs: locally
+#  4. runs the default target of config/test.yaml + config/sweep_test.yaml (the chain and
+#     a tiny 2 x 2 sweep: four sweep_point jobs and their gathered table) twice in two
+#     temp dirs: locally
 #     (--cores 2) and through snakemake-executor-plugin-slurm (--profile
 #     workflow/profiles/slurm --jobs 2, job status from squeue: there is no sacct without
 #     an accounting database);
@@ -239,7 +241,7 @@ smk() {  # smk WORKDIR LOG ARGS...: the test config's default target in WORKDIR
   cp -r "$SRC/config" "$dir/config"
   # in the background + wait, so that a TERM/INT to this script is handled at once
   (cd "$dir" && exec "$PY" -m snakemake --snakefile "$SRC/Snakefile" --directory "$dir" \
-    --configfile "$SRC/config/test.yaml" "$@") >"$log" 2>&1 &
+    --configfile "$SRC/config/test.yaml" "$SRC/config/sweep_test.yaml" "$@") >"$log" 2>&1 &
   CHILD=$!
   wait "$CHILD"
   local rc=$?
@@ -278,6 +280,28 @@ fi
 "$PY" "$ROOT/tests/slurm/compare_results.py" "$WORK/local/results" "$WORK/slurm/results" \
   --rtol 1e-9 | sed 's/^/test-slurm: /'
 rc=${PIPESTATUS[0]}
+# the sweep went through SLURM as one job per point, and its table equals the local one
+# (compare_results.py compared every CSV above; this names the sweep's explicitly)
+SWEEP=synthetic/sweep/tiny/table.csv
+N_POINTS=$(grep -c "rule sweep_point:" "$WORK/slurm.log")
+if ! "$PY" - "$WORK/local/results/$SWEEP" "$WORK/slurm/results/$SWEEP" <<'PYEOF'
+import sys
+
+import pandas as pd
+
+a, b = (pd.read_csv(p) for p in sys.argv[1:3])
+keep = [c for c in a.columns if "time" not in c]
+pd.testing.assert_frame_equal(a[keep], b[keep], check_exact=False, rtol=1e-9)
+assert a["point"].nunique() >= 4, a["point"].nunique()
+print(f"sweep table: {a['point'].nunique()} points, {len(a)} rows, equal")
+PYEOF
+then
+  say "FAIL: the sweep tables of the local and SLURM runs differ"; rc=1
+elif [ "$N_POINTS" -lt 4 ]; then
+  say "FAIL: $N_POINTS sweep_point jobs went through SLURM, expected 4"; rc=1
+else
+  say "sweep: $N_POINTS sweep_point jobs through SLURM, table equal to the local run's"
+fi
 TOTAL=$(($(date +%s) - T0))
 if [ "$rc" -eq 0 ]; then
   say "PASS: local and SLURM runs of config/test.yaml agree (local ${T_LOCAL} s, SLURM ${T_SLURM} s, $N_JOBS sbatch jobs, total ${TOTAL} s)"

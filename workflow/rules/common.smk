@@ -92,6 +92,11 @@ def reconstruct_input(wildcards):
         return {"points": f"results/{wildcards.sample}/input/nuclei.csv"}
     if row["mesh"]:
         return {"mesh": row["mesh"]}
+    # an SH shape enters at the canonical pose; its sidecar too if it has one
+    if row["shape"]:
+        sidecar = row["shape"] + ".json"
+        extra = {"sidecar": sidecar} if os.path.isfile(sidecar) else {}
+        return {"shape": row["shape"], **extra}
     return {
         "points": row["points"],
         **({"genes": row["genes"]} if row["genes"] else {}),

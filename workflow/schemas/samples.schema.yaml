@@ -1,7 +1,8 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >-
   One row of config/samples.tsv: one embryo. Give points (a nuclei table, BDTNP geometry.txt,
-  a PLY point cloud, or the word "synthetic" for the embedded synthetic embryo) or a mesh.
+  a PLY point cloud, or the word "synthetic" for the embedded synthetic embryo), a mesh or
+  an SH shape.
   Empty cells are allowed; "{data_dir}" in a path is replaced by the config's data_dir.
 type: object
 additionalProperties: false
@@ -19,6 +20,11 @@ properties:
     type: string
   mesh:
     description: a triangle mesh (PLY/OBJ/STL/OFF) instead of points
+    type: string
+  shape:
+    description: >-
+      an SH shape (.shp3, ours or the original's; its <file>.json sidecar is read if present)
+      instead of points or mesh: it enters the chain at the canonical pose
     type: string
   tracks:
     description: >-

@@ -1,0 +1,62 @@
+"""The samples table's ``shape`` column: an SH shape entering at the canonical pose."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from spharm_mech import workflow_config as wc
+from spharm_mech.fit.config import ReconstructConfig
+from spharm_mech.io.shp3 import read_shp3, write_shp3
+from spharm_mech.stages.from_shape import from_shape
+from spharm_mech.surface.align import transform_object
+from spharm_mech.synthetic.embryo import synthetic_embryo
+
+
+def test_field_names_from_a_hand_written_header(tmp_path):
+    path = tmp_path / "a.shp3"
+    header = "n_shapes = 1\nL_max = 0\nn_components = 5\nx\ty\tz\tsna__6\thbP__6]\n\n"
+    path.write_text(header + "1 2 3 4 5\n")
+    assert wc.shp3_field_names(path) == ["sna__6", "hbP__6"]
+    bad = tmp_path / "b.shp3"
+    bad.write_text("n_shapes = 1\n")
+    with pytest.raises(wc.WorkflowConfigError, match="no tag line"):
+        wc.shp3_field_names(bad)
+
+
+def test_samples_table_takes_exactly_one_source(tmp_path):
+    path = tmp_path / "a.shp3"
+    path.write_text("n_shapes = 1\nL_max = 0\nn_components = 4\nx\ty\tz\tdorsal\n1 2 3 4\n")
+    (row,) = wc.check_samples([{"sample": "s", "shape": "{data_dir}/a.shp3"}], tmp_path)
+    assert row["shape"] == str(path) and wc.sample_genes(row) == ["dorsal"]
+    with pytest.raises(wc.WorkflowConfigError, match="exactly one of 'points', 'mesh' or 'shape'"):
+        wc.check_samples([{"sample": "s", "shape": str(path), "points": "synthetic"}], tmp_path)
+    with pytest.raises(wc.WorkflowConfigError, match="shape file .*missing.shp3 not found"):
+        wc.check_samples([{"sample": "s", "shape": str(tmp_path / "missing.shp3")}], tmp_path)
+
+
+def test_a_rotated_shifted_shape_is_put_back_in_the_canonical_pose(tmp_path):
+    """The synthetic embryo (canonical: anterior −x, ventral −z) moved by a known rigid
+    motion comes back: the recorded rotation is the motion's inverse, the outline's
+    positions are the original ones (same parameterisation after alignment), the gene
+    fields follow, and a finer lmax is truncated."""
+    truth = synthetic_embryo(lmax=10, n_nuclei=600).shape
+    rot = Rotation.from_euler("xyz", [30, -50, 110], degrees=True).as_matrix()
+    moved = transform_object(truth, rot, np.array([10.0, -20.0, 5.0]))
+    src = write_shp3(moved, tmp_path / "moved.shp3")
+    out = from_shape(src, tmp_path / "shape.shp3", config=ReconstructConfig(lmax=8))
+    back = read_shp3(tmp_path / "shape.shp3")
+    assert back.lmax == 8 and back.metadata["source_shape"]["lmax"] == 10
+    alignment = back.metadata["alignment"]
+    np.testing.assert_allclose(np.array(alignment["rotation"]) @ rot, np.eye(3), atol=1e-6)
+    assert alignment["ventral_field"] == "sna" and alignment["anterior_field"] == "Dfd"
+    reference = truth.truncate(8)
+    theta = np.linspace(0.2, 3.0, 7)
+    phi = np.linspace(0.0, 6.0, 7)
+    p_back = out.positions(theta, phi) - out.coeffs[0]
+    p_ref = reference.positions(theta, phi) - reference.coeffs[0]
+    np.testing.assert_allclose(p_back, p_ref, atol=1e-6 * np.abs(p_ref).max())
+    np.testing.assert_allclose(
+        out.field_values("sna", theta, phi), reference.field_values("sna", theta, phi), atol=1e-8
+    )
