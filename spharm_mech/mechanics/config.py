@@ -158,6 +158,8 @@ def load_simulation_config(path: str | Path | None) -> tuple[SimulationConfig, l
     import yaml
 
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: is a directory, not a simulation config (YAML)")
     if not path.is_file():
         raise InputError(f"{path}: no such simulation config")
     try:

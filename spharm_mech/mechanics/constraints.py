@@ -96,10 +96,17 @@ class VitellineMembrane:
 
 def self_intersects(verts: NDArray[np.float64], faces: NDArray[np.int64]) -> bool:
     """Exact triangle–triangle self-intersection test of a closed mesh (open3d)."""
+    return len(self_intersecting_triangles(verts, faces)) > 0
+
+
+def self_intersecting_triangles(
+    verts: NDArray[np.float64], faces: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """Pairs (M, 2) of triangles that intersect each other (open3d's exact test)."""
     import open3d as o3d
 
     mesh = o3d.geometry.TriangleMesh(
         o3d.utility.Vector3dVector(np.asarray(verts, float)),
         o3d.utility.Vector3iVector(np.asarray(faces, np.int32)),
     )
-    return bool(mesh.is_self_intersecting())
+    return np.asarray(mesh.get_self_intersecting_triangles(), dtype=np.int64).reshape(-1, 2)

@@ -330,3 +330,139 @@ class ContactPenalty:
             if sc_grads is not None:
                 grads = sc_grads if grads is None else grads + sc_grads
         return value, grads
+
+
+class SelfContact:
+    """Repulsion between parts of the shell that are close in space but far apart on it.
+
+    For a pair (i, j) of grid points closer than ``radius`` now but farther than
+    ``exclusion`` apart in the undeformed shell, the one-sided gap of i in front of j's
+    outer face is ``s_ij = (S_i − S_j)·n_j`` (n outward; a closing fold brings two outer
+    faces together, so ``s > 0`` until they cross). The penalty is
+
+    ``P = w Σ_pairs ω_i ω_j k(r_ij) [relu(δ − s_ij)² + relu(δ − s_ji)²] / A0²``
+
+    with δ the contact distance, ω the points' reference areas (µm²), A0 the reference
+    area and ``k(r) = (1 − r²/R²)²`` a lateral kernel that lets pairs enter and leave
+    smoothly (the penalty is C¹ in the shell). The gap is measured to the tangent plane,
+    not to the point, so two sheets sampled a grid spacing apart still see each other;
+    ``radius`` must therefore exceed the grid spacing.
+
+    Pairs are found with a k-d tree (scipy's cKDTree) over the current points, queried
+    only from points that moved at least ``(exclusion − radius)/2``: by the triangle
+    inequality no other pair can qualify, so a shell that has not folded costs nothing.
+
+    Parameters
+    ----------
+    reference_positions : (3, nθ, nφ) float
+    area_weights : (nθ, nφ) float
+        Reference area per grid point (µm²).
+    orientation : {+1, −1}
+        +1 if ``S_θ × S_φ`` points outward.
+    contact_distance : float
+        δ (µm): the fold may close up to this gap.
+    radius : float
+        R (µm).
+    exclusion : float
+        Pairs closer than this in the undeformed shell never repel (µm).
+    """
+
+    def __init__(
+        self,
+        reference_positions: NDArray[np.float64],
+        area_weights: NDArray[np.float64],
+        orientation: int,
+        *,
+        contact_distance: float,
+        radius: float,
+        exclusion: float,
+    ) -> None:
+        if not 0 < contact_distance < radius < exclusion:
+            raise ValueError(
+                "self-contact needs 0 < contact_distance < radius < exclusion, got "
+                f"{contact_distance}, {radius}, {exclusion}"
+            )
+        self.reference = reference_positions.reshape(3, -1).T.copy()  # (N, 3)
+        self.omega = np.ravel(area_weights).copy()
+        self.area = float(self.omega.sum())
+        self.orientation = int(orientation)
+        self.contact_distance = float(contact_distance)
+        self.radius = float(radius)
+        self.exclusion = float(exclusion)
+        self.weight = 0.0
+        #: diagnostics of the last evaluation (no influence on values)
+        self.min_gap = np.inf
+        self.n_pairs = 0
+        self.last_pairs: NDArray[np.int64] = np.empty((0, 2), dtype=np.int64)
+        self.last_points: NDArray[np.float64] = self.reference
+
+    def pairs(self, points: NDArray[np.float64]) -> NDArray[np.int64]:
+        """Candidate pairs (M, 2), i < j, of ``points`` (N, 3) (see the class docstring)."""
+        moved = np.linalg.norm(points - self.reference, axis=1)
+        movers = np.flatnonzero(moved >= 0.5 * (self.exclusion - self.radius))
+        if movers.size == 0:
+            return np.empty((0, 2), dtype=np.int64)
+        tree = cKDTree(points)
+        lists = tree.query_ball_point(points[movers], self.radius)
+        counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+        if counts.sum() == 0:
+            return np.empty((0, 2), dtype=np.int64)
+        i = np.repeat(movers, counts)
+        j = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if x])
+        far = np.sum((self.reference[i] - self.reference[j]) ** 2, axis=1) > self.exclusion**2
+        i, j = i[far], j[far]
+        pairs = np.unique(np.sort(np.stack([i, j], axis=1), axis=1), axis=0)
+        return pairs
+
+    def __call__(self, d: NDArray[np.float64], gradient: bool) -> tuple[float, NDArray | None]:
+        """Penalty and its grid gradients ∂P/∂(S, S_θ, S_φ) (3, 3, nθ, nφ) or None."""
+        grid_shape = d.shape[2:]
+        points = d[0].reshape(3, -1).T
+        pairs = self.pairs(points)
+        self.n_pairs = len(pairs)
+        self.last_pairs = pairs
+        self.last_points = points
+        self.min_gap = np.inf
+        if len(pairs) == 0:
+            return 0.0, None
+        a = np.cross(d[1].reshape(3, -1).T, d[2].reshape(3, -1).T) * self.orientation
+        a_norm = np.linalg.norm(a, axis=1)
+        normal = a / a_norm[:, None]
+        i, j = pairs[:, 0], pairs[:, 1]
+        rel = points[i] - points[j]  # (M, 3)
+        r2 = np.sum(rel * rel, axis=1)
+        kernel_base = np.maximum(1.0 - r2 / self.radius**2, 0.0)
+        kernel = kernel_base**2
+        s_ij = np.sum(rel * normal[j], axis=1)  # i in front of j
+        s_ji = -np.sum(rel * normal[i], axis=1)  # j in front of i
+        self.min_gap = float(min(s_ij.min(), s_ji.min()))
+        short_ij = np.maximum(self.contact_distance - s_ij, 0.0)
+        short_ji = np.maximum(self.contact_distance - s_ji, 0.0)
+        scale = self.weight * self.omega[i] * self.omega[j] / self.area**2
+        phi = short_ij**2 + short_ji**2
+        value = float(np.sum(scale * kernel * phi))
+        if not gradient or value == 0.0:
+            return value, None
+        n_points = points.shape[0]
+        g_pos = np.zeros((n_points, 3))
+        g_normal = np.zeros((n_points, 3))
+        # kernel: dk/d(rel) = −4 (1 − r²/R²)/R² · rel
+        dk = (scale * phi * (-4.0 / self.radius**2) * kernel_base)[:, None] * rel
+        # φ: d/ds relu(δ − s)² = −2 relu(δ − s)
+        c_ij = (-2.0 * scale * kernel * short_ij)[:, None]
+        c_ji = (-2.0 * scale * kernel * short_ji)[:, None]
+        d_rel = dk + c_ij * normal[j] - c_ji * normal[i]  # ∂P/∂rel, rel = S_i − S_j
+        np.add.at(g_pos, i, d_rel)
+        np.add.at(g_pos, j, -d_rel)
+        np.add.at(g_normal, j, c_ij * rel)
+        np.add.at(g_normal, i, -c_ji * rel)
+        # n = a/|a|: ∂P/∂a = (I − n nᵀ) ∂P/∂n / |a|; a = ±S_θ × S_φ
+        g_a = (g_normal - np.sum(g_normal * normal, axis=1)[:, None] * normal) / a_norm[:, None]
+        g_a *= self.orientation
+        s_t = d[1].reshape(3, -1).T
+        s_p = d[2].reshape(3, -1).T
+        grads = np.empty((3, 3, *grid_shape))
+        grads[0] = g_pos.T.reshape(3, *grid_shape)
+        grads[1] = np.cross(s_p, g_a).T.reshape(3, *grid_shape)  # ∂(g·(S_θ×S_φ))/∂S_θ
+        grads[2] = np.cross(g_a, s_t).T.reshape(3, *grid_shape)
+        return value, grads

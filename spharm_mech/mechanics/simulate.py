@@ -41,7 +41,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from spharm_mech.mechanics.constraints import VitellineMembrane, self_intersects
+from spharm_mech.mechanics.constraints import VitellineMembrane, self_intersecting_triangles
+from spharm_mech.mechanics.contact import SelfContact
 from spharm_mech.mechanics.energy import ShellEnergy, volume
 from spharm_mech.mechanics.material import Material
 from spharm_mech.mechanics.solve import FreeCoefficients, SolverSettings, minimise
@@ -72,6 +73,12 @@ class SimulationConfig:
     volume_tolerance: float = 1e-6
     membrane_tolerance: float = 0.01
     legacy_stiffness: bool = False
+    #: repulsion of parts of the shell that a fold brings together (see mechanics.contact)
+    self_contact: bool = True
+    #: gap (µm) a fold may close to; None: the shell thickness
+    contact_distance: float | None = None
+    #: γ bisection steps after a self-intersecting step (0: stop at once)
+    bisection_steps: int = 3
 
     def __post_init__(self) -> None:
         if self.curvature_mode not in ("paper", "additive"):
@@ -97,6 +104,11 @@ class StepReport:
     wall_time: float
     coeffs: NDArray[np.float64] = field(repr=False)
     gradient_norm: float = float("nan")  # see StepResult.gradient_norm
+    #: self-contact at the solution (pairs, min_gap, where) and, if the exact test failed,
+    #: where the intersecting triangles are (see :func:`contact_position`)
+    contact: dict = field(default_factory=dict)
+    #: True for a step of the γ bisection after a self-intersecting step
+    bisection: bool = False
 
     def summary(self) -> dict:
         """JSON-ready summary (without coefficients)."""
@@ -266,7 +278,16 @@ def simulate(
     if np.any(gamma_share != 1.0):
         # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
         c_ref = c_ref * gamma_node_share
-    for gamma in config.gamma_steps:
+    self_contact = None
+    if config.self_contact:
+        self_contact = make_self_contact(probe, config)
+        log(
+            f"simulate: self-contact at {self_contact.contact_distance:g} um (pairs within "
+            f"{self_contact.radius:.2f} um, farther than {self_contact.exclusion:.2f} um apart "
+            "on the undeformed shell)"
+        )
+
+    def run_step(gamma: float, start: NDArray[np.float64], bisection: bool) -> StepReport:
         energy = ShellEnergy(
             ref_coeffs,
             config.material,
@@ -283,59 +304,171 @@ def simulate(
             start,
             target_volume=target_volume,
             membrane=membrane,
+            self_contact=self_contact,
             settings=config.solver,
             label=f"gamma={gamma:g}",
             log=log,
         )
-        penetration = max_membrane_penetration(result.coeffs, membrane, config.membrane_level)
-        tri = SHShape(result.coeffs).triangulate(config.intersection_level)
-        intersecting = self_intersects(tri.verts, tri.faces)
-        report = StepReport(
-            gamma=float(gamma),
-            energy=result.energy,
-            volume_error=result.volume_error,
-            max_membrane_penetration=penetration,
-            self_intersecting=intersecting,
-            evaluations=result.evaluations,
-            termination=result.termination,
-            converged=result.converged,
-            wall_time=result.wall_time,
-            coeffs=result.coeffs,
-            gradient_norm=result.gradient_norm,
-        )
-        violations = []
-        if result.volume_error > config.volume_tolerance:
-            violations.append(f"volume error {result.volume_error:.2e} > {config.volume_tolerance}")
-        if penetration > config.membrane_tolerance:
-            violations.append(
-                f"membrane penetration {penetration:.3f} um > {config.membrane_tolerance}"
-            )
-        if intersecting:
-            violations.append("self-intersecting shell")
-        if not result.converged:
-            violations.append(f"optimiser did not converge ({result.termination})")
-        report._violations = violations
-        log(
-            f"gamma={gamma:g}: E={result.energy['total']:.6e} "
-            f"(strain {result.energy['strain']:.4e}, bending {result.energy['bending']:.4e}), "
-            f"|dV|/V={result.volume_error:.1e}, "
-            f"membrane {penetration:.4f} um, self-intersecting={intersecting}, "
-            f"{result.evaluations} evals, {result.termination}, |grad|={result.gradient_norm:.2e}, "
-            f"{result.wall_time:.1f}s"
-        )
+        return check_step(result, gamma, membrane, config, self_contact, bisection, log)
+
+    clean_gamma, clean_start = None, start
+    for gamma in config.gamma_steps:
+        report = run_step(float(gamma), start, bisection=False)
         reports.append(report)
         if on_step is not None:
             on_step(report)
-        if violations:
-            failures.append(f"gamma={gamma:g}: " + "; ".join(violations))
+        if report.self_intersecting and config.bisection_steps > 0:
+            # bisect γ back towards the last clean step: the largest γ without intersection
+            # and where the fold closed are the answer, the kept steps stay on disk
+            low = clean_gamma if clean_gamma is not None else 0.0
+            high, closing = float(gamma), report
+            for _ in range(config.bisection_steps):
+                mid = 0.5 * (low + high)
+                trial = run_step(mid, clean_start, bisection=True)
+                reports.append(trial)
+                if on_step is not None:
+                    on_step(trial)
+                if trial.violations:
+                    high, closing = mid, trial
+                else:
+                    low, clean_start = mid, trial.coeffs
+            where = closing.contact.get("intersection") or {}
+            log(
+                f"simulate: the fold closes between gamma={low:g} (clean) and gamma={high:g}"
+                + (
+                    f" at a-p {where['ap_fraction']:.2f} (0 anterior, 1 posterior), d-v "
+                    f"{where['dv_angle_deg']:+.0f} deg (0 ventral)"
+                    if where
+                    else ""
+                )
+            )
+            failures.append(
+                f"gamma={gamma:g}: self-intersecting shell; largest gamma without intersection "
+                f"{low:g}, intersecting at {high:g}"
+            )
+            break
+        if report.violations:
+            failures.append(f"gamma={gamma:g}: " + "; ".join(report.violations))
             if stop_on_violation:
                 break
-        start = result.coeffs
+        else:
+            clean_gamma, clean_start = float(gamma), report.coeffs
+        start = report.coeffs
     if failures:
         error = ConstraintViolation(" | ".join(failures))
         error.reports = reports  # what was computed stays available to the caller
         raise error
     return reports
+
+
+def make_self_contact(probe: ShellEnergy, config: SimulationConfig) -> SelfContact:
+    """The self-contact term of a simulation on ``probe``'s grid (defaults: see config)."""
+    pos = probe.grid.synthesize_stack(probe.reference_coeffs, ("value",))[0]
+    # the sheets must see each other between grid points: R above the largest node spacing
+    step_theta = np.linalg.norm(np.diff(pos, axis=1), axis=0)
+    step_phi = np.linalg.norm(pos - np.roll(pos, 1, axis=2), axis=0)
+    spacing = float(max(np.percentile(step_theta, 99), np.percentile(step_phi, 99)))
+    distance = (
+        config.material.thickness if config.contact_distance is None else config.contact_distance
+    )
+    radius = max(1.5 * spacing, 2.0 * distance)
+    return SelfContact(
+        pos,
+        probe.reference.area_weights,
+        probe.orientation,
+        contact_distance=distance,
+        radius=radius,
+        exclusion=3.0 * radius,
+    )
+
+
+def contact_position(
+    points: NDArray[np.float64], reference_points: NDArray[np.float64]
+) -> dict[str, float]:
+    """Where contact occurred: mean a-p fraction and d-v angle of ``points`` (M, 3).
+
+    Canonical frame: a-p along x (anterior at −x), ventral at −z. ``ap_fraction`` runs
+    from 0 (anterior pole) to 1 (posterior) over the extent of ``reference_points``;
+    ``dv_angle_deg`` is 0 on the ventral midline and ±180 dorsally.
+    """
+    x0, x1 = reference_points[:, 0].min(), reference_points[:, 0].max()
+    centre = points.mean(axis=0)
+    return {
+        "ap_fraction": float((centre[0] - x0) / (x1 - x0)),
+        "dv_angle_deg": float(np.degrees(np.arctan2(centre[1], -centre[2]))),
+        "x": float(centre[0]),
+        "y": float(centre[1]),
+        "z": float(centre[2]),
+        "n_points": int(len(points)),
+    }
+
+
+def check_step(
+    result,
+    gamma: float,
+    membrane: VitellineMembrane,
+    config: SimulationConfig,
+    self_contact: SelfContact | None,
+    bisection: bool,
+    log: Callable[[str], None],
+) -> StepReport:
+    """Check a step's solution on its own terms and report it (volume, membrane, intersection)."""
+    penetration = max_membrane_penetration(result.coeffs, membrane, config.membrane_level)
+    tri = SHShape(result.coeffs).triangulate(config.intersection_level)
+    crossing = self_intersecting_triangles(tri.verts, tri.faces)
+    intersecting = len(crossing) > 0
+    contact: dict = {}
+    if self_contact is not None:
+        contact = {
+            "pairs": int(self_contact.n_pairs),
+            "min_gap": float(self_contact.min_gap) if self_contact.n_pairs else None,
+        }
+        if self_contact.n_pairs:
+            pos = self_contact.last_points
+            contact["where"] = contact_position(
+                pos[np.unique(self_contact.last_pairs)], self_contact.reference
+            )
+    if intersecting:
+        centroids = tri.verts[tri.faces[np.unique(crossing)]].mean(axis=1)
+        contact["intersection"] = contact_position(centroids, tri.verts)
+    report = StepReport(
+        gamma=float(gamma),
+        energy=result.energy,
+        volume_error=result.volume_error,
+        max_membrane_penetration=penetration,
+        self_intersecting=intersecting,
+        evaluations=result.evaluations,
+        termination=result.termination,
+        converged=result.converged,
+        wall_time=result.wall_time,
+        coeffs=result.coeffs,
+        gradient_norm=result.gradient_norm,
+        contact=contact,
+        bisection=bisection,
+    )
+    violations = []
+    if result.volume_error > config.volume_tolerance:
+        violations.append(f"volume error {result.volume_error:.2e} > {config.volume_tolerance}")
+    if penetration > config.membrane_tolerance:
+        violations.append(
+            f"membrane penetration {penetration:.3f} um > {config.membrane_tolerance}"
+        )
+    if intersecting:
+        violations.append("self-intersecting shell")
+    if not result.converged:
+        violations.append(f"optimiser did not converge ({result.termination})")
+    report._violations = violations
+    gap = contact.get("min_gap")
+    log(
+        f"gamma={gamma:g}{' (bisection)' if bisection else ''}: E={result.energy['total']:.6e} "
+        f"(strain {result.energy['strain']:.4e}, bending {result.energy['bending']:.4e}), "
+        f"|dV|/V={result.volume_error:.1e}, "
+        f"membrane {penetration:.4f} um, self-intersecting={intersecting}"
+        + (f", self-contact gap {gap:.3f} um" if gap is not None else "")
+        + f", {result.evaluations} evals, {result.termination}, "
+        f"|grad|={result.gradient_norm:.2e}, {result.wall_time:.1f}s"
+    )
+    return report
 
 
 def write_step(report: StepReport, reference: SHShape, out_dir: Path, index: int) -> Path:

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.mechanics.constraints import VitellineMembrane
-from spharm_mech.mechanics.contact import ContactPenalty
+from spharm_mech.mechanics.contact import ContactPenalty, SelfContact
 from spharm_mech.mechanics.energy import ShellEnergy, area, volume
 from spharm_mech.sh.basis import degree_order
 from spharm_mech.sh.transform import SHGrid
@@ -212,6 +212,7 @@ def minimise(
     *,
     target_volume: float,
     membrane: VitellineMembrane | None = None,
+    self_contact: SelfContact | None = None,
     target_area: float | None = None,
     settings: SolverSettings | None = None,
     label: str = "",
@@ -228,6 +229,10 @@ def minimise(
     target_volume : float
         Enclosed volume to keep (µm³).
     membrane : VitellineMembrane, optional
+    self_contact : SelfContact, optional
+        Repulsion between parts of the shell brought together by a fold; its weight is
+        raised like the membrane's until no pair has crossed (gap ≥ half the contact
+        distance).
     target_area : float, optional
         Also keep the area (vesicle problems).
     settings : SolverSettings
@@ -248,15 +253,16 @@ def minimise(
     orientation = energy.orientation
     ref_area = energy.reference.area
     contact = None
-    if membrane is not None:
-        # the penalty lives on the energy's own grid: it reuses the energy's synthesis and
+    if membrane is not None or self_contact is not None:
+        # the penalties live on the energy's own grid: they reuse the energy's synthesis and
         # transposed synthesis, so a membrane-active evaluation costs little more than a free one
         contact = ContactPenalty(
-            membrane.distance,
+            membrane.distance if membrane is not None else None,
             grid.synthesize_stack(energy.reference_coeffs, ("value",))[0],
             membrane_weights(grid, getattr(free, "mirror", False)),
             ref_area,
             margin=2.0 * MEMBRANE_MARGIN,
+            self_contact=self_contact,
         )
     derivative_free = settings.algorithm.startswith("LN_")
     # exact volume by construction (scaling about c₀₀) unless another equality is present
@@ -324,6 +330,17 @@ def minimise(
     # boundary, and the line searches stalled whenever a large area touched the membrane.
     if contact is not None:
         contact.membrane_weight = PENALTY_START * f0 / MEMBRANE_MARGIN**2
+    if self_contact is not None:
+        # as the membrane's: a shortfall of the full contact distance over 1 % of the area
+        # costs about PENALTY_START / 100 of the starting energy (the pair sum over a disc
+        # of radius R with the kernel's mean 1/3 gives the π R² / 3)
+        self_contact.weight = (
+            PENALTY_START
+            * f0
+            * 3.0
+            * self_contact.area
+            / (np.pi * self_contact.radius**2 * self_contact.contact_distance**2)
+        )
 
     def volume_constraint(y, grad):
         x = y * scale
@@ -379,30 +396,45 @@ def minimise(
     state["x"] = x.copy()
     attempts: list[str] = []
     code = 1
-    for level in range(PENALTY_LEVELS if membrane is not None else 1):
+    membrane_ok = contact_ok = True
+    for level in range(PENALTY_LEVELS if contact is not None else 1):
         if level:
-            contact.membrane_weight *= PENALTY_GROWTH
             state["best"], state["best_x"], state["f_trace"] = np.inf, None, []
-            log(
-                f"{label} membrane: a grid point {state['max_distance']:+.3f} um from the "
-                f"membrane (allowed {-MEMBRANE_MARGIN:+.3f}); penalty x{PENALTY_GROWTH:g}"
-            )
+            if not membrane_ok:
+                contact.membrane_weight *= PENALTY_GROWTH
+                log(
+                    f"{label} membrane: a grid point {state['max_distance']:+.3f} um from the "
+                    f"membrane (allowed {-MEMBRANE_MARGIN:+.3f}); penalty x{PENALTY_GROWTH:g}"
+                )
+            if not contact_ok:
+                self_contact.weight *= PENALTY_GROWTH
+                log(
+                    f"{label} self-contact: gap {self_contact.min_gap:+.3f} um (allowed "
+                    f"{0.5 * self_contact.contact_distance:+.3f}); penalty x{PENALTY_GROWTH:g}"
+                )
         x, code = _optimise_with_restarts(
             outer, nlopt, x, scale, state, settings, t0, attempts, label, log
         )
-        if membrane is None or code not in (1, 3, 4):
+        if contact is None or code not in (1, 3, 4):
             break
-        objective(x / scale, np.empty(0))  # the penetration at the accepted point
-        if state["max_distance"] <= -MEMBRANE_MARGIN:
+        objective(x / scale, np.empty(0))  # the penetration and gaps at the accepted point
+        membrane_ok = membrane is None or state["max_distance"] <= -MEMBRANE_MARGIN
+        contact_ok = self_contact is None or (
+            self_contact.n_pairs == 0
+            or self_contact.min_gap >= 0.5 * self_contact.contact_distance
+        )
+        if membrane_ok and contact_ok:
             break
         if not _budget_left(state, settings, t0):
             code = 6
             break
     else:
-        attempts.append(
-            f"membrane penetration {state['max_distance']:+.3f} um after "
-            f"{PENALTY_LEVELS} penalty levels"
-        )
+        problems = []
+        if not membrane_ok:
+            problems.append(f"membrane penetration {state['max_distance']:+.3f} um")
+        if not contact_ok:
+            problems.append(f"self-contact gap {self_contact.min_gap:+.3f} um")
+        attempts.append(f"{' and '.join(problems)} after {PENALTY_LEVELS} penalty levels")
         code = -4
     gradient_norm = float("nan")
     if not derivative_free:
