@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import numpy as np
@@ -291,8 +292,8 @@ def test_options_from_yaml_and_bad_options(tmp_path):
 
 
 def test_2d_tracks_refused_unless_allowed(tmp_path):
-    text = TRACKMATE_V7.replace(",30000,", ",0,").replace(",30500,", ",0,").replace(",2000,0", ",0,0")
-    text = text.replace("2000,30,1", "0,30,1")
+    text = TRACKMATE_V7.replace(",30000,", ",0,").replace(",30500,", ",0,")
+    text = text.replace(",2000,0", ",0,0").replace("2000,30,1", "0,30,1")
     df = read_tracks(_write(tmp_path, "flat.csv", text))
     assert (df["z"] == 0).all() and track_info(df)["dimensions"] == 2
     with pytest.raises(InputError, match="2D.*--allow-2d"):
@@ -331,3 +332,78 @@ def test_cells_reader_scale(tmp_path):
     table, tensors = read_cells(path, scale=2.0)
     assert table[["x", "y", "z"]].to_numpy()[0] == pytest.approx([2.0, 4.0, 6.0])
     assert np.diag(tensors[0]) == pytest.approx([16.0, 4.0, 4.0])  # covariance scales by s^2
+
+
+def _trackmate_xml(tracks: pd.DataFrame, nm_per_um: float = 1000.0, s_per_min: float = 60.0):
+    """A TrackMate XML of plain tracks (µm, min) in nm and s, edges between successive spots."""
+    times = np.sort(tracks["t"].unique())
+    spots, edges = [], {}
+    for sid, row in enumerate(tracks.itertuples()):
+        frame = int(np.searchsorted(times, row.t))
+        spots.append(
+            f'<Spot ID="{sid}" POSITION_X="{row.x * nm_per_um!r}"'
+            f' POSITION_Y="{row.y * nm_per_um!r}" POSITION_Z="{row.z * nm_per_um!r}"'
+            f' POSITION_T="{row.t * s_per_min!r}" FRAME="{frame}" />'
+        )
+        edges.setdefault(int(row.track_id), []).append(sid)
+    tracks_xml = "".join(
+        f'<Track TRACK_ID="{tid}">'
+        + "".join(
+            f'<Edge SPOT_SOURCE_ID="{a}" SPOT_TARGET_ID="{b}" />'
+            for a, b in zip(ids, ids[1:], strict=False)
+        )
+        + "</Track>"
+        for tid, ids in edges.items()
+    )
+    return (
+        '<?xml version="1.0"?><TrackMate version="7"><Model spatialunits="nm" timeunits="sec">'
+        f"<AllSpots><SpotsInFrame>{''.join(spots)}</SpotsInFrame></AllSpots>"
+        f"<AllTracks>{tracks_xml}</AllTracks></Model></TrackMate>"
+    )
+
+
+def test_comparison_same_from_xml_in_nm_and_seconds_as_from_plain_csv(tmp_path, capsys):
+    from spharm_mech.analysis.synthetic import synthetic_tracks
+    from spharm_mech.cli import main
+    from spharm_mech.io.shp3 import write_shp3
+    from spharm_mech.stages.analysis import compare_tracks
+    from spharm_mech.surface.shape import SHShape
+    from spharm_mech.synthetic.embryo import egg_outline
+
+    egg = SHShape(egg_outline(8))
+    moved = SHShape(egg.coeffs * np.array([1.01, 1.0, 0.99]))  # a known small deformation
+    write_shp3(egg, tmp_path / "ref.shp3")
+    write_shp3(moved, tmp_path / "step.shp3")
+    tracks = synthetic_tracks(egg, moved, 80, noise=0.1, seed=3).drop(columns="source")
+    tracks.to_csv(tmp_path / "plain.csv", index=False)
+    (tmp_path / "model.xml").write_text(_trackmate_xml(tracks))
+    identity = tmp_path / "identity.json"
+    identity.write_text('{"rotation": [[1,0,0],[0,1,0],[0,0,1]], "translation": [0,0,0]}')
+    common = dict(t0=0.0, t1=10.0, transform_path=identity, n_boot=10, figures=False, mirror=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = compare_tracks(tmp_path / "ref.shp3", tmp_path / "step.shp3",
+                               tmp_path / "plain.csv", tmp_path / "a", **common)
+        xml = compare_tracks(tmp_path / "ref.shp3", tmp_path / "step.shp3",
+                             tmp_path / "model.xml", tmp_path / "b", **common)
+    pd.testing.assert_frame_equal(xml, plain, check_exact=False, rtol=1e-9, atol=1e-12)
+    # the same tracks flattened to z = 0, or stated in pixels: refused with one line, exit 2
+    flat = tracks.assign(z=0.0)
+    flat.to_csv(tmp_path / "flat.csv", index=False)
+    args = ["compare-tracks", str(tmp_path / "ref.shp3"), str(tmp_path / "step.shp3")]
+    opts = ["--t0", "0", "--t1", "10", "--transform", str(identity), "--n-boot", "5"]
+    assert main([*args, str(tmp_path / "flat.csv"), "-o", str(tmp_path / "c"), *opts]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "2D" in err[0] and "--allow-2d" in err[0]
+    px = _trackmate_xml(tracks, 1.0, 60.0).replace('spatialunits="nm"', 'spatialunits="pixel"')
+    (tmp_path / "px.xml").write_text(px)
+    assert main([*args, str(tmp_path / "px.xml"), "-o", str(tmp_path / "d"), *opts]) == 2
+    assert "lengths are in pixels" in capsys.readouterr().err
+    # ... and accepted with the scale (1 um per pixel here)
+    out = tmp_path / "e"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        code = main([*args, str(tmp_path / "px.xml"), "-o", str(out), *opts, "--scale", "1"])
+    assert code == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["tracks_read"]["units"]["length"] == "pixel"
