@@ -20,6 +20,7 @@ include: "workflow/rules/export.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/viewer.smk"
 include: "workflow/rules/analysis.smk"
+include: "workflow/rules/sweep_common.smk"
 include: "workflow/rules/sweep.smk"
 
 

@@ -139,6 +139,7 @@ def test_a_point_rerun_by_hand_gives_the_same_row(sweep_run, tmp_path):
         "labels": json.loads((run / "point.json").read_text())["labels"],
     }
     out = tmp_path / "table.csv"
+    (tmp_path / "params.json").write_text(json.dumps(params))
     res = subprocess.run(
         [
             sys.executable,
@@ -149,7 +150,7 @@ def test_a_point_rerun_by_hand_gives_the_same_row(sweep_run, tmp_path):
             "--run",
             str(tmp_path / "run"),
             "--params",
-            json.dumps(params),
+            str(tmp_path / "params.json"),
         ],
         capture_output=True,
         text=True,

@@ -1,4 +1,8 @@
-"""Scalar read-outs of a predicted flow that the paper's claims are about (Figs. 3–5).
+"""Scalar read-outs of a predicted flow that the paper's claims are about (Figs. 2–5).
+
+:func:`furrow_indicators` (the ventral furrow: midline depth, concavity across the
+midline, the furrow class, its width) and :func:`energy_split` are defined at their
+functions below; the flow read-outs of :func:`flow_indicators` are these:
 
 All are area-weighted averages over regions of the *undeformed* outline on its
 quadrature grid (canonical frame: anterior −x, ventral −z; see
