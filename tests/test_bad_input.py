@@ -485,3 +485,27 @@ def test_workflow_script_prints_bad_input_as_one_line(tmp_path, small_embryo):
     assert len(lines) == 1 and lines[0].startswith("spharm-mech: error: "), res.stderr
     assert "bad.csv" in lines[0] and "Traceback" not in log.read_text()
     assert lines[0] in log.read_text()
+
+
+def test_unreadable_transform_leaves_no_comparison_folder(tmp_path, capsys, small_embryo):
+    shape, _ = small_embryo
+    tracks = _tracks(tmp_path / "t.csv", shape)
+    folder = tmp_path / "not_a_file.json"
+    folder.mkdir()
+    out = tmp_path / "cmp"
+    argv = ["compare-tracks", shape, shape, tracks, "-o", out, "--t0", "0", "--t1", "5"]
+    rc, _, err = run([*argv, "--transform", folder], capsys)
+    assert_one_line_error(rc, err, "not_a_file.json")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["from-points", "simulate"])
+def test_a_directory_given_as_input_file_says_so(tmp_path, capsys, canonical_shape, command):
+    folder = tmp_path / "inputs"
+    folder.mkdir()
+    argv = {
+        "from-points": ["from-points", folder, "-o", tmp_path / "s.shp3"],
+        "simulate": ["simulate", canonical_shape, "--config", folder, "-o", tmp_path / "run"],
+    }[command]
+    rc, _, err = run(argv, capsys)
+    assert_one_line_error(rc, err, str(folder), "is a directory")

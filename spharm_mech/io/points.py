@@ -225,6 +225,8 @@ def cluster_sizes(xyz: np.ndarray, *, k: int = 8, gap: float = 5.0) -> tuple[np.
 
 def _check_file(path: PathLike) -> Path:
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{p}: is a directory, not a points or gene table file")
     if not p.is_file():
         raise InputError(f"{p}: file not found")
     return p

@@ -242,8 +242,7 @@ def compare_tracks(
         dt_sim=dt_sim,
     )
     regs = _regions(regions)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = Path(out_dir)  # made once the inputs have been read: bad input leaves nothing
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         with _timed(timings, "read"):
@@ -298,6 +297,7 @@ def compare_tracks(
             x_extent=x_ext,
         )
     with _timed(timings, "write_tables"):
+        out.mkdir(parents=True, exist_ok=True)
         result.table.to_csv(out / "metrics.csv", index=False)
         write_csv(result.points, out / "points.csv")
         report = {
@@ -391,8 +391,7 @@ def compare_cells(
 
     log = _log(log)
     _check_comparison_parameters(max_distance=max_distance, n_boot=n_boot)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = Path(out_dir)  # made once the inputs have been read: bad input leaves nothing
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         reference, deformed, ref_info = read_simulation_pair(
@@ -410,6 +409,7 @@ def compare_cells(
             log=log,
         )
     result = compare_anisotropy(reference, deformed, cells, n_boot=n_boot, seed=seed)
+    out.mkdir(parents=True, exist_ok=True)
     result.table.to_csv(out / "metrics.csv", index=False)
     write_csv(result.cells, out / "cells.csv")
     _json(
