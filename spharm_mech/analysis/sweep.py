@@ -43,6 +43,32 @@ def gather(tables: Sequence[PathLike]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def add_lmax_change(table: pd.DataFrame, axes: Sequence[str]) -> pd.DataFrame:
+    """Each row's furrow read-outs against the same point at the highest resolution.
+
+    Points that differ only in the resolution axis (``lmax_fit``) are matched by all
+    other axis columns and the γ step; adds ``furrow_depth_change_with_lmax`` (µm, this
+    row minus the highest-L row: the indicator's resolution uncertainty) and
+    ``furrow_class_changes_with_lmax`` (the furrow class differs). NaN / empty without a
+    resolution axis.
+    """
+    out = table.copy()
+    out["furrow_depth_change_with_lmax"] = np.nan
+    out["furrow_class_changes_with_lmax"] = ""
+    if "lmax_fit" not in axes or "lmax" not in table:
+        return out
+    keys = [a for a in axes if a != "lmax_fit" and a in table] + ["step"]
+    for _, group in out.groupby(keys, sort=False, dropna=False):
+        best = group.loc[group["lmax"].astype(float).idxmax()]
+        out.loc[group.index, "furrow_depth_change_with_lmax"] = (
+            group["furrow_depth"].astype(float) - float(best["furrow_depth"])
+        )
+        out.loc[group.index, "furrow_class_changes_with_lmax"] = (
+            _furrow(group["furrow"]) != _furrow(pd.Series([best["furrow"]])).iloc[0]
+        ).astype(str)
+    return out
+
+
 def last_steps(table: pd.DataFrame) -> pd.DataFrame:
     """The row of each point's last computed γ step."""
     return table.groupby("point", sort=False).tail(1)
@@ -98,9 +124,10 @@ def plot_heatmaps(
                 mark = "F" if _furrow(pd.Series([r["furrow"]])).iloc[0] else ""
                 if str(r.get("status")) != "ok":
                     mark += "×"
+                dark = float(r["furrow_depth"]) < 0.6 * vmax  # viridis: dark below ~60 %
                 ax.text(
                     xi, yi, f"{r['furrow_depth']:.1f}\n{mark}", ha="center", va="center",
-                    fontsize=7, color="k",
+                    fontsize=7, color="w" if dark else "k",
                 )
             image = ax.imshow(depth, origin="lower", cmap="viridis", vmin=0, vmax=vmax,
                               aspect="auto")
@@ -114,7 +141,7 @@ def plot_heatmaps(
         fig.colorbar(image, ax=axs, shrink=0.8, label="furrow depth (µm); F = furrow")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return path
 

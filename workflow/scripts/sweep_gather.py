@@ -7,11 +7,17 @@ from _common import load_params, run_script
 def run(tables, out: dict, params: dict, log=print) -> None:
     from pathlib import Path
 
-    from spharm_mech.analysis.sweep import gather, plot_depth_vs_width, plot_heatmaps, verdicts
+    from spharm_mech.analysis.sweep import (
+        add_lmax_change,
+        gather,
+        plot_depth_vs_width,
+        plot_heatmaps,
+        verdicts,
+    )
 
     axes = list(params.get("axes", []))
     plot = dict(params.get("plot") or {})
-    table = gather(tables)
+    table = add_lmax_change(gather(tables), axes)
     Path(out["table"]).parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(out["table"], index=False)
     plot_heatmaps(table, axes, out["heatmap"], x=plot.get("x"), y=plot.get("y"))
