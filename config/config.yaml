@@ -83,7 +83,7 @@ symmetry:
   symmetric_activity: true  # activity map mirrored a-p for the a-p symmetric outlines
   seed: 0                 # base seed of the perturbations
 
-# Shell mechanics shared by all scenarios: the paper's VFI run (DESIGN §5).
+# Shell mechanics shared by all scenarios: the paper's VFI run (docs/architecture.md, "Mechanics").
 simulation:
   material:
     young_modulus: 100.0   # E, Pa

@@ -1,4 +1,4 @@
-# Shell mechanics: the paper's VFI run (Methods, "Model parameters"; DESIGN §5).
+# Shell mechanics: the paper's VFI run (Methods, "Model parameters"; docs/architecture.md, "Mechanics").
 material:
   young_modulus: 100.0     # E (Pa)
   poisson_ratio: 0.45      # nu

@@ -1,6 +1,7 @@
 """Least-squares SH fitting, field transfer, convergence and plots: against known answers.
 
-Reference values come from analytic shapes (DESIGN.md §7 ellipsoids), from the
+Reference values come from analytic shapes (ellipsoids of docs/architecture.md,
+"Reference values"), from the
 project's reference basis ``real_sh`` (itself tested against scipy), from
 randomly drawn band-limited coefficients, and from linear algebra identities.
 """

@@ -158,7 +158,11 @@ def _prolate(lmax, elongation):
 
 @pytest.mark.parametrize(("reduced_volume", "expected"), [(0.9, 1.1896), (0.8, 1.3874)])
 def test_vesicle_prolate_minimum(reduced_volume, expected):
-    """Bending only, C0 = 0, fixed area and volume (DESIGN §7, independent axisymmetric solver)."""
+    """Bending only, C0 = 0, fixed area and volume.
+
+    Expected minima: docs/architecture.md, "Reference values" (an independent axisymmetric
+    shape solver).
+    """
     lmax = 10
     elong = brentq(
         lambda e: SHShape(_prolate(lmax, e)).measure()["reduced_volume"] - reduced_volume,

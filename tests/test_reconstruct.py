@@ -1,7 +1,7 @@
 """Surfacing points into genus-0 meshes (spharm_mech.reconstruct).
 
-Reference numbers come from geometry (sphere/ellipsoid area and volume, the
-DESIGN.md table), from the paper (BDTNP outline: 0.1492 mm², 4.38e-3 mm³),
+Reference numbers come from geometry (sphere/ellipsoid area and volume, the table of
+docs/architecture.md, "Reference values"), from the paper (BDTNP outline: 0.1492 mm², 4.38e-3 mm³),
 and from the data README (light-sheet mesh: 34 boundary edges).
 """
 
@@ -39,7 +39,7 @@ from spharm_mech.reconstruct.rbf import (
 # Paper, Supplementary Note 10: BDTNP outline through cell centres.
 PAPER_AREA_UM2 = 0.1492e6
 PAPER_VOLUME_UM3 = 4.38e-3 * 1e9
-# DESIGN.md §7: ellipsoid (250, 100, 100).
+# docs/architecture.md, "Reference values": ellipsoid (250, 100, 100).
 ELLIPSOID_AREA = 261518.3638
 
 

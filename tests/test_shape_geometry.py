@@ -1,4 +1,7 @@
-"""Shape measures against DESIGN §7's independent ellipsoid values and the sphere."""
+"""Shape measures against independent ellipsoid values and the sphere.
+
+Ellipsoid values: docs/architecture.md, "Reference values".
+"""
 
 from __future__ import annotations
 
@@ -8,7 +11,7 @@ import pytest
 from spharm_mech.conventions import coefficient_index
 from spharm_mech.surface.shape import SHShape
 
-# semi-axes a, b, c → area, ∮H dA, ∮H² dA / 4π (DESIGN §7, computed independently of our code)
+# semi-axes a, b, c → area, ∮H dA, ∮H² dA / 4π (computed independently of our code)
 ELLIPSOIDS = [
     ((1, 1, 2), 21.47843533, 17.34376541, 1.2295997881),
     ((1, 1, 0.5), 8.671882703, 10.73921766, 1.3450432495),

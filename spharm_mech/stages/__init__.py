@@ -1,1 +1,5 @@
-"""Stage wrappers: paths in, paths out, parameters as plain data (layer 4 of DESIGN.md §2)."""
+"""Stage wrappers: paths in, paths out, parameters as plain data.
+
+The layer between the stage packages and the two faces (CLI, workflow): see
+docs/architecture.md, "Layers".
+"""
