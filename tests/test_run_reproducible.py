@@ -123,3 +123,25 @@ def test_failed_cli_run_leaves_no_partial_folder(tmp_path, monkeypatch):
     assert cli.main(["simulate", str(shape), "--config", str(bad), "-o", str(fresh)]) == 2
     assert not fresh.exists()
     assert not any(p.name.startswith(".fresh") for p in tmp_path.iterdir())
+
+
+def test_load_problem_rebuilds_the_same_energies_and_refuses_a_foreign_grid(run_folder, tmp_path):
+    from spharm_mech.errors import InputError
+    from spharm_mech.mechanics.problem import load_problem
+
+    problem = load_problem(run_folder / "reference.shp3", run_folder / "solver_grid.npz")
+    summary = json.loads((run_folder / "summary.json").read_text())
+    for i, step in enumerate(summary["steps"]):
+        shape = read_shp3(run_folder / step["folder"] / "shape.shp3")
+        total = problem.energy(i)(shape.coeffs, gradient=False).total
+        assert total == pytest.approx(step["energy"]["total"], rel=1e-12)
+    with np.load(run_folder / "solver_grid.npz") as npz:
+        data = dict(npz)
+    data["theta"] = data["theta"] + 1e-6  # another quadrature than the one it claims
+    np.savez(tmp_path / "bad.npz", **data)
+    with pytest.raises(InputError, match="theta differs"):
+        load_problem(run_folder / "reference.shp3", tmp_path / "bad.npz")
+    del data["activity"]
+    np.savez(tmp_path / "missing.npz", **data)
+    with pytest.raises(InputError, match="missing keys \\['activity'\\]"):
+        load_problem(run_folder / "reference.shp3", tmp_path / "missing.npz")
