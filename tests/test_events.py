@@ -116,3 +116,42 @@ def test_event_parameters_are_validated():
             events=[ActivityEvent("x")],
             log=lambda line: None,
         )
+
+
+@pytest.mark.slow  # two simulations through the stage: 47 s on the loaded 2-core machine
+def test_two_furrow_config_runs_through_the_simulate_stage(tmp_path):
+    """Fig. 2d's config (ventral band + cephalic furrow from Dfd with γ 10, λ 10) read from
+    YAML by the stage: both maps stored, the events' parameters recorded, and the result
+    differs from the same maps at the step's γ and the config's λ."""
+    import json
+
+    import yaml
+
+    from spharm_mech.io.shp3 import read_shp3, write_shp3
+    from spharm_mech.stages.simulate import simulate_shape
+    from spharm_mech.synthetic.embryo import synthetic_embryo
+
+    shape = write_shp3(synthetic_embryo(lmax=6, n_nuclei=600).shape, tmp_path / "e.shp3")
+    cf = {"name": "cf", "kind": "expression", "genes": {"Dfd": 1.0}, "repressor": None}
+    base = {
+        "gamma_steps": [4.0],
+        "membrane_level": 3,
+        "intersection_level": 3,
+        "solver": {"progress_interval": 0},
+    }
+    runs = {}
+    for name, extra in (("own", {"gamma": 2.0, "stiffness_ratio": 10.0}), ("common", {})):
+        config = tmp_path / f"{name}.yaml"
+        events = [{"name": "vf", "kind": "dorsal_band"}, {**cf, **extra}]
+        config.write_text(yaml.safe_dump({**base, "events": events}))
+        summary = simulate_shape(shape, tmp_path / name, config_path=config, log=lambda s: None)
+        assert summary["status"] == "ok", summary["error"]
+        runs[name] = summary
+    assert runs["own"]["events"][1]["gamma"] == 2.0
+    assert runs["own"]["events"][1]["stiffness_ratio"] == 10.0
+    assert {"activity_vf", "activity_cf"} <= set(read_shp3(tmp_path / "own/activity.shp3").fields)
+    own = read_shp3(tmp_path / "own" / runs["own"]["steps"][0]["folder"] / "shape.shp3")
+    common = read_shp3(tmp_path / "common" / runs["common"]["steps"][0]["folder"] / "shape.shp3")
+    assert not np.allclose(own.coeffs, common.coeffs, atol=1e-3)
+    step = json.loads((tmp_path / "own" / "summary.json").read_text())["steps"][0]
+    assert step["converged"]
