@@ -19,7 +19,7 @@ from spharm_mech.mechanics.energy import ShellEnergy, volume
 from spharm_mech.mechanics.material import Material
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.stages import simulate as stage
-from spharm_mech.surface.align import mirror_mask
+from spharm_mech.surface.align import mirror_mask, symmetrize
 from spharm_mech.synthetic.embryo import synthetic_embryo
 
 CONFIG = (
@@ -145,3 +145,22 @@ def test_load_problem_rebuilds_the_same_energies_and_refuses_a_foreign_grid(run_
     np.savez(tmp_path / "missing.npz", **data)
     with pytest.raises(InputError, match="missing keys \\['activity'\\]"):
         load_problem(run_folder / "reference.shp3", tmp_path / "missing.npz")
+
+
+def test_c0_at_any_gamma_is_the_paper_formula():
+    """A bisection step's γ is not in the config: C0 = (1 − a) H0 + a γ C_ref there too."""
+    from spharm_mech.mechanics.problem import build_problem
+    from spharm_mech.mechanics.simulate import SimulationConfig
+
+    shape = synthetic_embryo(lmax=6, n_nuclei=300).shape
+    grid = shape.grid()
+    theta, _ = grid.mesh()
+    activity = (theta > 2.5).astype(float)  # a ventral cap
+    problem = build_problem(shape, activity, SimulationConfig(gamma_steps=(2.0, 20.0)))
+    geometry = symmetrize(shape).geometry(grid)  # mirror: true by default
+    h0, weights, a = geometry.mean_curvature, geometry.area_weights, problem.activity
+    c_ref = -np.sum(weights * a * h0) / np.sum(weights * a)
+    np.testing.assert_allclose(problem.c_ref, c_ref, rtol=1e-12)
+    c0 = problem.for_steps([2.0, 11.0]).preferred_curvatures
+    np.testing.assert_allclose(c0[1], (1 - a) * h0 + a * 11.0 * c_ref, rtol=1e-9, atol=1e-14)
+    np.testing.assert_array_equal(c0[0], problem.preferred_curvatures[0])

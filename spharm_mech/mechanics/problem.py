@@ -18,6 +18,7 @@ for viewing only: a binary map projected on SH rings (about [−0.15, 1.18]) and
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -57,7 +58,8 @@ SOLVER_GRID_KEYS = {
     "layers": "(n_events, n_theta, n_phi) each event's map as used (clipped, mirrored)",
     "reference_mean_curvature": "(n_theta, n_phi) H of the reference on the grid, 1/um",
     "c_ref": "reference curvature C_ref, 1/um (before the events' gamma shares)",
-    "gammas": "(n_steps,) gamma of each step",
+    "c_ref_grid": "(n_theta, n_phi) C_ref per node (C_ref times the events' gamma shares)",
+    "gammas": "(n_steps,) gamma of each step folder, in order (bisection steps included)",
     "preferred_curvature": "(n_steps, n_theta, n_phi) C0 of each step on the grid, 1/um",
     "bending_scale": "(n_theta, n_phi) multiplier of k_b",
     "stretch_scale": "(n_theta, n_phi) multiplier of mu and K",
@@ -94,10 +96,14 @@ class MechanicsProblem:
     reference_mean_curvature : (nθ, nφ) float
         H0 of the reference (1/µm).
     c_ref : float
-        Reference curvature (1/µm).
+        Reference curvature (1/µm) before the events' γ shares.
+    c_ref_grid : (nθ, nφ) float
+        C_ref per node: ``c_ref`` times each node's share of the step's γ (equal to
+        ``c_ref`` everywhere unless events set their own γ).
     gammas : (n_steps,) float
+        γ of each step (the config's steps; after a run, of each step folder).
     preferred_curvatures : (n_steps, nθ, nφ) float
-        C0 per step (1/µm).
+        C0 per step (1/µm); :meth:`preferred_curvature_at` gives it at any γ.
     bending_scale, stretch_scale : (nθ, nφ) float
         Multipliers of k_b and of (μ, K).
     material : Material
@@ -117,6 +123,7 @@ class MechanicsProblem:
     layers: NDArray[np.float64]
     reference_mean_curvature: NDArray[np.float64]
     c_ref: float
+    c_ref_grid: NDArray[np.float64]
     gammas: NDArray[np.float64]
     preferred_curvatures: NDArray[np.float64]
     bending_scale: NDArray[np.float64]
@@ -136,12 +143,33 @@ class MechanicsProblem:
         """Number of γ steps."""
         return int(self.gammas.size)
 
+    def preferred_curvature_at(self, gamma: float) -> NDArray[np.float64]:
+        """C0 ``(nθ, nφ)`` (1/µm) at any γ (e.g. a bisection step's)."""
+        h0, a = self.reference_mean_curvature, self.activity
+        return preferred_curvature(h0, a, gamma, self.c_ref_grid, self.curvature_mode)
+
+    def for_steps(self, gammas) -> MechanicsProblem:
+        """The same problem with C0 for the steps ``gammas`` ``(n,)`` (e.g. those run)."""
+        gammas = np.asarray(gammas, dtype=float).reshape(-1)
+        c0 = np.empty((gammas.size, *self.activity.shape))
+        for i, g in enumerate(gammas):
+            c0[i] = self.preferred_curvature_at(g)
+        return dataclasses.replace(self, gammas=gammas, preferred_curvatures=c0)
+
     def energy(self, step: int) -> ShellEnergy:
         """The shell energy minimised at step ``step`` (index into :attr:`gammas`)."""
+        return self.energy_with(self.preferred_curvatures[step])
+
+    def energy_at(self, gamma: float) -> ShellEnergy:
+        """The shell energy minimised at γ = ``gamma``."""
+        return self.energy_with(self.preferred_curvature_at(gamma))
+
+    def energy_with(self, c0: NDArray[np.float64]) -> ShellEnergy:
+        """The shell energy with preferred curvature ``c0`` ``(nθ, nφ)``."""
         return ShellEnergy(
             self.reference.coeffs,
             self.material,
-            preferred_curvature=self.preferred_curvatures[step],
+            preferred_curvature=c0,
             bending_scale=self.bending_scale,
             stretch_scale=self.stretch_scale,
             grid=self.grid,
@@ -165,6 +193,7 @@ class MechanicsProblem:
             "layers": self.layers,
             "reference_mean_curvature": self.reference_mean_curvature,
             "c_ref": np.array(self.c_ref),
+            "c_ref_grid": self.c_ref_grid,
             "gammas": self.gammas,
             "preferred_curvature": self.preferred_curvatures,
             "bending_scale": self.bending_scale,
@@ -257,11 +286,9 @@ def build_problem(
         bending_scale = bending_scale * legacy_factor
         stretch_scale = 1.0 + lam_minus_one
     # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
-    c_ref_grid = c_ref * node_share if np.any(gamma_share != 1.0) else c_ref
-    gammas = np.asarray(config.gamma_steps, dtype=float)
-    c0 = np.stack(
-        [preferred_curvature(h0, activity, g, c_ref_grid, config.curvature_mode) for g in gammas]
-    )
+    # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap;
+    # a grid of equal values otherwise (the same products as simulate()'s scalar, bit for bit)
+    c_ref_grid = c_ref * node_share if np.any(gamma_share != 1.0) else np.full(h0.shape, c_ref)
     target = volume(reference.coeffs, grid, geometry.orientation, gradient=False)[0]
     return MechanicsProblem(
         reference=reference,
@@ -270,8 +297,9 @@ def build_problem(
         layers=layers,
         reference_mean_curvature=h0,
         c_ref=c_ref,
-        gammas=gammas,
-        preferred_curvatures=c0,
+        c_ref_grid=c_ref_grid,
+        gammas=np.zeros(0),
+        preferred_curvatures=np.zeros((0, *h0.shape)),
         bending_scale=bending_scale,
         stretch_scale=stretch_scale,
         material=config.material,
@@ -283,7 +311,7 @@ def build_problem(
         stretch_ratio=float(config.stretch_ratio),
         event_gamma_share=gamma_share,
         event_stiffness_ratio=stiffness,
-    )
+    ).for_steps(config.gamma_steps)
 
 
 def load_problem(
@@ -335,6 +363,7 @@ def load_problem(
         layers=data["layers"],
         reference_mean_curvature=data["reference_mean_curvature"],
         c_ref=float(data["c_ref"]),
+        c_ref_grid=data["c_ref_grid"],
         gammas=data["gammas"],
         preferred_curvatures=data["preferred_curvature"],
         bending_scale=data["bending_scale"],

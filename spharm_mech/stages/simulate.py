@@ -8,8 +8,9 @@ Output folder layout::
     OUTDIR/reference.shp3            the undeformed shape the steps deform (after the sagittal
                                      mirror projection when ``mirror``), with its fields
     OUTDIR/solver_grid.npz           what the solver used on its quadrature grid: grid
-                                     definition, activity, C0 per γ step, stiffness scales,
-                                     material (keys: spharm_mech.mechanics.problem.SOLVER_GRID_KEYS)
+                                     definition, activity, C0 of each step folder in order,
+                                     stiffness scales, material
+                                     (keys: spharm_mech.mechanics.problem.SOLVER_GRID_KEYS)
     OUTDIR/stepNN_gammaG/shape.shp3  each γ step's shape (+ .json sidecar, whose
                                      ``simulation.mirror`` says whether the run started
                                      from the sagittal mirror projection of activity.shp3)
@@ -76,9 +77,9 @@ def simulate_shape(
     )
     write_shp3(with_maps, out / "activity.shp3")
     # what the solver really used: built by the same public functions simulate() uses,
-    # and checked against each step's reported energy below
+    # checked against each step's reported energy below, and saved with the C0 of every
+    # step folder once the run is over (a γ bisection adds steps the config did not list)
     problem = build_problem(with_maps, layers, config, events)
-    problem.save(out / "solver_grid.npz")
     reference = problem.reference.copy(
         metadata={
             **with_maps.metadata,
@@ -96,11 +97,10 @@ def simulate_shape(
     rebuilt: list[float] = []
 
     def on_step(report):
-        index = len(steps)
-        step_dir = write_step(report, step_base, out, index)
+        step_dir = write_step(report, step_base, out, len(steps))
         steps.append({**report.summary(), "folder": step_dir.name, "violations": report.violations})
         # solver_grid.npz must be what the solver used: its energy at the step's solution
-        again = problem.energy(index)(report.coeffs, gradient=False).total
+        again = problem.energy_at(report.gamma)(report.coeffs, gradient=False).total
         total = report.energy["total"]
         rebuilt.append(abs(again - total) / max(abs(total), 1e-300))
 
@@ -109,6 +109,7 @@ def simulate_shape(
         simulate(shape, layers, config, log=log, on_step=on_step, events=events)
     except ConstraintViolation as exc:
         status, error = "failed", str(exc)
+    problem.for_steps([step["gamma"] for step in steps]).save(out / "solver_grid.npz")
     summary = {
         "status": status,
         "error": error,
