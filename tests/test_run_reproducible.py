@@ -123,6 +123,11 @@ def test_failed_cli_run_leaves_no_partial_folder(tmp_path, monkeypatch):
     assert cli.main(["simulate", str(shape), "--config", str(bad), "-o", str(fresh)]) == 2
     assert not fresh.exists()
     assert not any(p.name.startswith(".fresh") for p in tmp_path.iterdir())
+    # a folder with other work in it is never replaced (replacing deletes the old folder)
+    config = out / "sim.yaml"
+    config.write_text("gamma_steps: [2]\n")
+    assert cli.main(["simulate", str(shape), "--config", str(config), "-o", str(out)]) == 2
+    assert sorted(p.name for p in out.iterdir()) == ["sim.yaml", "summary.json"]
 
 
 def test_load_problem_rebuilds_the_same_energies_and_refuses_a_foreign_grid(run_folder, tmp_path):

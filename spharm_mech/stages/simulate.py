@@ -32,6 +32,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
 import sys
 from collections.abc import Callable, Iterator
@@ -131,6 +132,15 @@ def simulate_shape(
     return summary
 
 
+#: Names a simulation run folder holds (what :func:`staged_folder` may replace).
+RUN_ENTRIES = ("activity.shp3", "reference.shp3", "solver_grid.npz", "summary.json")
+
+
+def _is_run_entry(name: str) -> bool:
+    base = name[: -len(".json")] if name.endswith(".shp3.json") else name
+    return base in RUN_ENTRIES or re.fullmatch(r"step\d\d+_gamma[^/]*", name) is not None
+
+
 @contextlib.contextmanager
 def staged_folder(target: PathLike) -> Iterator[Path]:
     """A temporary folder beside ``target`` that replaces it only if the block succeeds.
@@ -139,8 +149,23 @@ def staged_folder(target: PathLike) -> Iterator[Path]:
     system, so the final rename is atomic). On success an existing ``target`` is moved
     aside, the new folder renamed into place and the old one deleted; on any exception
     (including Ctrl-C) the temporary folder is deleted and ``target`` is left as it was.
+
+    Replacing deletes the old folder, so an existing ``target`` must hold nothing but a
+    simulation's outputs (:data:`RUN_ENTRIES`); anything else (a config kept there, other
+    work, the current directory) is refused up front with an :class:`InputError`.
     """
-    target = Path(target)
+    target = Path(target).absolute()
+    if target.exists():
+        if not target.is_dir():
+            raise InputError(f"{target}: exists and is not a folder")
+        if Path.cwd().absolute().is_relative_to(target):
+            raise InputError(f"{target}: the output folder contains the working directory")
+        foreign = sorted(p.name for p in target.iterdir() if not _is_run_entry(p.name))
+        if foreign:
+            raise InputError(
+                f"{target}: exists and holds files that are not a simulation's outputs "
+                f"({', '.join(foreign[:5])}); give a new or a previous run's folder"
+            )
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.parent / f".{target.name}.partial-{os.getpid()}"
     if tmp.exists():
