@@ -157,9 +157,11 @@ def test_a_point_rerun_by_hand_gives_the_same_row(sweep_run, tmp_path):
     )
     assert res.returncode == 0, res.stderr[-3000:]
     again = pd.read_csv(out)
-    pd.testing.assert_frame_equal(
-        _untimed(again), _untimed(table.iloc[[-1]].reset_index(drop=True)), check_exact=True
-    )
+    first = pd.read_csv(run.parent / "table.csv")  # the workflow's table of this point
+    pd.testing.assert_frame_equal(_untimed(again), _untimed(first), check_exact=True)
+    # and the gathered table holds that row unchanged
+    gathered = table.iloc[[-1]].reset_index(drop=True)[first.columns]
+    pd.testing.assert_frame_equal(_untimed(gathered), _untimed(first), check_exact=True)
 
 
 def test_a_changed_axis_value_reruns_only_its_points(sweep_run, tmp_path):
@@ -176,7 +178,8 @@ def test_a_bad_sweep_key_fails_at_dry_run(tmp_path):
     bad = overlay(tmp_path, "bad.yaml", {"sweep": {"tiny": {"axes": {"stiffnes_ratio": [1]}}}})
     res = snakemake(new_workdir(tmp_path / "w"), "-n", configfiles=(*CONFIGS, bad))
     assert res.returncode != 0
-    assert "sweep.tiny: stiffnes_ratio: no simulation key 'stiffnes_ratio'" in res.stderr
+    text = res.stdout + res.stderr
+    assert "sweep.tiny: stiffnes_ratio: no simulation key 'stiffnes_ratio'" in text
 
 
 def test_a_killed_sweep_resumes_and_keeps_finished_points(sweep_run, tmp_path):
