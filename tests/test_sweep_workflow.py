@@ -64,6 +64,14 @@ def test_whole_event_lists_and_gamma_paths_are_axes():
     assert swc.value_label("gamma_steps", [2.0, 20.0]) == "2-20"
 
 
+def test_event_keys_are_those_of_activity_event():
+    from dataclasses import fields
+
+    from spharm_mech.activity import ActivityEvent
+
+    assert set(swc.EVENT_KEYS) == {f.name for f in fields(ActivityEvent)}
+
+
 @pytest.mark.parametrize(
     ("spec", "message"),
     [
