@@ -509,3 +509,16 @@ def test_a_directory_given_as_input_file_says_so(tmp_path, capsys, canonical_sha
     }[command]
     rc, _, err = run(argv, capsys)
     assert_one_line_error(rc, err, str(folder), "is a directory")
+
+
+def test_activity_maps_and_commands_share_one_alias_rule():
+    from spharm_mech.activity.maps import find_gene_field
+    from spharm_mech.errors import InputError
+    from spharm_mech.genes import find_field
+
+    shape = SHShape(sphere_coeffs(), _field_on_sphere({"sna__6": 0.5, "dorsal__6": 0.1}))
+    for gene in ("sna", "snail", "sna__6", "dl", "dorsal"):
+        assert find_gene_field(shape, gene) == find_field(gene, shape.fields)
+    for rule in (lambda g: find_gene_field(shape, g), lambda g: find_field(g, shape.fields)):
+        with pytest.raises(InputError, match="no field 'twi'"):
+            rule("twi")

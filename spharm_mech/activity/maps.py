@@ -59,7 +59,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.errors import InputError
-from spharm_mech.genes import GENE_ALIASES, matching_fields  # noqa: F401 (GENE_ALIASES re-exported)
+from spharm_mech.genes import GENE_ALIASES, find_field, matching_fields  # noqa: F401 (re-exported)
 from spharm_mech.sh.transform import SHGrid, evaluate
 from spharm_mech.surface.align import first_order_matrix
 from spharm_mech.surface.geometry import SurfaceGeometry
@@ -320,15 +320,7 @@ def find_gene_field(shape: SHShape, gene: str) -> str:
     InputError
         If no field, or more than one, matches; the message lists the fields.
     """
-    if gene in shape.fields:
-        return gene
-    matches = matching_fields(gene, shape.fields)
-    if len(matches) == 1:
-        return matches[0]
-    available = ", ".join(shape.field_names) or "(none)"
-    if not matches:
-        raise InputError(f"gene {gene!r} not found among the shape's fields: {available}")
-    raise InputError(f"gene {gene!r} is ambiguous: matches {matches}; name one of them exactly")
+    return find_field(gene, shape.fields)  # the one alias rule of every command
 
 
 # -- normalisation ---------------------------------------------------------------------

@@ -80,10 +80,11 @@ def step_names(scenario):
 
 
 def plot_fields(sample):
-    """Fields of config plot.fields that this sample has (derived quantities always)."""
+    """Fields of config plot.fields that this sample has, gene aliases allowed (sna for
+    sna__6, as plot_shape reads them); derived quantities always."""
     genes = wc.sample_genes(SAMPLES[sample]) or []
     derived = ("mean_curvature", "gaussian_curvature", "x", "y", "z")
-    return [f for f in config["plot"]["fields"] if f in derived or f in genes]
+    return [f for f in config["plot"]["fields"] if f in derived or wc.gene_available(f, genes)]
 
 
 def reconstruct_input(wildcards):
