@@ -18,6 +18,7 @@ def _row(point, reading, thickness, kind, depth, furrow, gamma=20.0, status="ok"
         "reading": reading,
         "activity_kind": kind,
         "active_fraction": 0.10 if kind == "dorsal_band" else 0.16,
+        "band_cells": 8.0 if kind == "dorsal_band" else float("nan"),
         "step": f"step01_gamma{gamma:g}",
         "gamma": gamma,
         "furrow_depth": depth,
@@ -45,6 +46,7 @@ def test_verdicts_count_furrows_and_the_contrast():
     lines = verdicts(_table(), AXES)
     assert lines[0].startswith("corrected: 1 of 4 points form a furrow")
     assert "holds in 1 of 2 parameter sets (material.thickness=2.0)" in lines[0]
+    assert "with the 8-cell band in 1 of 2 (material.thickness=2.0)" in lines[0]
     assert lines[1].startswith("legacy: 2 of 2 points form a furrow")
     assert "(1 with failed checks)" in lines[1] and "holds in 0 of 1 parameter sets" in lines[1]
 
@@ -53,6 +55,18 @@ def test_the_last_step_decides_a_points_verdict():
     early = _row("p3", "corrected", 2.0, "dorsal_band", 3.0, False, gamma=2.0)
     table = pd.concat([pd.DataFrame([early]), _table()], ignore_index=True)
     assert verdicts(table, AXES)[0].startswith("corrected: 1 of 4 points")
+
+
+def test_a_band_folding_at_an_earlier_step_counts_for_the_contrast():
+    """The paper's band folds at γ = 20; a sweep going on to γ = 100 keeps that."""
+    table = _table()
+    late = _row("p1", "corrected", 0.5, "dorsal_band", 9.0, False, gamma=100.0)
+    table.loc[0, "furrow"], table.loc[0, "furrow_depth"] = True, 11.0  # p1 at γ = 20
+    table = pd.concat([table, pd.DataFrame([late])], ignore_index=True)
+    line = verdicts(table, AXES)[0]
+    assert line.startswith("corrected: 1 of 4 points")  # p1's last step: no furrow
+    assert "holds in 2 of 2 parameter sets" in line
+    assert "with the 8-cell band in 2 of 2" in line
 
 
 def test_change_with_resolution_against_the_finest_point():

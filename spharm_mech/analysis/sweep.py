@@ -184,7 +184,8 @@ def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike
         ax.set_xlabel("active area (% of the surface)")
         ax.set_ylabel("furrow depth (µm)")
         ax.set_title(f"{reading} stiffness")
-        ax.legend(fontsize=6)
+        if sub.groupby(keys, sort=False).ngroups <= 16:  # beyond that a legend hides the data
+            ax.legend(fontsize=6)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -194,7 +195,13 @@ def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike
 
 
 def verdicts(table: pd.DataFrame, axes: Sequence[str]) -> list[str]:
-    """One line per stiffness reading (see the module docstring)."""
+    """One line per stiffness reading (see the module docstring).
+
+    The contrast of a set of the other parameters (all varying axes but the activity map
+    and the reading) holds when a dorsal band forms a furrow at some γ step (the paper:
+    γ = 20) while the mesoderm map has none at its last step (the paper: γ = 100) and that
+    step passed its checks. With a ``band_cells`` column the 8-cell band is counted too.
+    """
     last = last_steps(table)
     others = [
         a
@@ -210,28 +217,49 @@ def verdicts(table: pd.DataFrame, axes: Sequence[str]) -> list[str]:
             f"gamma step ({int((~ok).sum())} with failed checks); deepest "
             f"{sub['furrow_depth'].max():.1f} um"
         )
-        kinds = set(sub["activity_kind"].astype(str))
-        if {"dorsal_band", "mesoderm"} <= kinds:
-            groups = list(sub.groupby(others, sort=False)) if others else [((), sub)]
-            holds = []
-            for key, group in groups:
-                band = group[group["activity_kind"] == "dorsal_band"]
-                meso = group[group["activity_kind"] == "mesoderm"]
-                if len(band) and len(meso):
-                    if _furrow(band["furrow"]).any() and not _furrow(meso["furrow"]).any():
-                        holds.append(key if isinstance(key, tuple) else (key,))
-            n = sum(
-                1
-                for _, g in groups
-                if {"dorsal_band", "mesoderm"} <= set(g["activity_kind"].astype(str))
-            )
-            where = "; ".join(
-                ", ".join(f"{a}={v}" for a, v in zip(others, k, strict=True)) or "all"
-                for k in holds[:4]
-            )
-            line += (
-                f"; the paper's contrast (a dorsal band folds, the mesoderm does not) holds in "
-                f"{len(holds)} of {n} parameter sets" + (f" ({where})" if holds else "")
-            )
+        every = table[table["reading"].astype(str) == str(reading)]
+        if {"dorsal_band", "mesoderm"} <= set(sub["activity_kind"].astype(str)):
+            line += "; " + _contrast(every, sub, others)
         lines.append(line)
     return lines
+
+
+def _contrast(every: pd.DataFrame, last: pd.DataFrame, others: list[str]) -> str:
+    """The contrast clause of a verdict (``every``: all steps, ``last``: last steps)."""
+
+    def sets(frame):
+        return dict(list(frame.groupby(others, sort=False))) if others else {(): frame}
+
+    all_sets, last_sets = sets(every), sets(last)
+    counts = {"any": [0, []], "8-cell": [0, []]}
+    n = 0
+    for key, group in all_sets.items():
+        band = group[group["activity_kind"] == "dorsal_band"]
+        meso = last_sets[key][last_sets[key]["activity_kind"] == "mesoderm"]
+        if not len(band) or not len(meso):
+            continue
+        n += 1
+        frustrated = not _furrow(meso["furrow"]).any() and (meso["status"] == "ok").all()
+        eight = band[band["band_cells"].astype(float) == 8.0] if "band_cells" in band else band[:0]
+        key = key if isinstance(key, tuple) else (key,)
+        for name, folding in (("any", band), ("8-cell", eight)):
+            if frustrated and _furrow(folding["furrow"]).any():
+                counts[name][0] += 1
+                counts[name][1].append(key)
+
+    def where(keys):
+        text = "; ".join(
+            ", ".join(f"{a}={v}" for a, v in zip(others, k, strict=True)) or "all"
+            for k in keys[:4]
+        )
+        return f" ({text}{'; ...' if len(keys) > 4 else ''})" if keys else ""
+
+    k, keys = counts["any"]
+    out = (
+        "the paper's contrast (a dorsal band folds at some gamma, the mesoderm not at its "
+        f"last) holds in {k} of {n} parameter sets{where(keys)}"
+    )
+    if "band_cells" in every and (every["band_cells"].astype(float) == 8.0).any():
+        k8, keys8 = counts["8-cell"]
+        out += f"; with the 8-cell band in {k8} of {n}{where(keys8)}"
+    return out
