@@ -106,6 +106,7 @@ def bench_mechanics(
     )
     if not full_run:
         return out
+    out["contact"] = bench_contact(shape, activity, print_line=print_line)
 
     def run(settings: SolverSettings, gamma_steps=(2.0, 20.0)):
         config = SimulationConfig(solver=settings, gamma_steps=gamma_steps)
@@ -173,4 +174,87 @@ def bench_mechanics(
                 f"{'lower' if g < sb else 'NOT lower'} by {sb - g:.4e}"
             )
         print_line(f"LN_SBPLX run: {sb_wall:.0f} s of a {budget:.0f} s budget, {sb_status}")
+    return out
+
+
+def bench_contact(shape, activity, *, print_line: Callable[[str], None] = print) -> dict:
+    """Cost of a membrane-active evaluation against a free one, on a real contact state.
+
+    Runs the legacy-stiffness dorsal band γ 2 → 20 (the original's stiffness handling: the
+    band forms a ~30 µm furrow and pushes the rest of the shell onto the membrane), then
+    times, on its γ = 20 solution and in the same process, the objective the solver calls
+    (energy + gradient at exact volume) without and with the contact terms.
+    """
+    from spharm_mech.mechanics.constraints import VitellineMembrane
+    from spharm_mech.mechanics.contact import ContactPenalty
+    from spharm_mech.mechanics.energy import ShellEnergy
+    from spharm_mech.mechanics.simulate import (
+        SimulationConfig,
+        make_self_contact,
+        simulate,
+    )
+    from spharm_mech.mechanics.solve import MEMBRANE_MARGIN, SolverSettings, membrane_weights
+    from spharm_mech.surface.align import symmetrize
+
+    config = SimulationConfig(
+        legacy_stiffness=True, gamma_steps=(2.0, 20.0), solver=SolverSettings(progress_interval=0)
+    )
+    start = time.perf_counter()
+    try:
+        reports = simulate(shape, activity, config, log=lambda line: None)
+        status = "ok"
+    except Exception as exc:  # a violated constraint still reports its steps
+        reports, status = getattr(exc, "reports", []), f"failed: {exc}"
+    wall = time.perf_counter() - start
+    out = {
+        "legacy_band_run_s": wall,
+        "legacy_band_status": status,
+        "legacy_band_steps": [r.summary() for r in reports],
+    }
+    print_line(
+        f"legacy dorsal band gamma 2 -> 20 (membrane active): {wall:.1f} s, {status}, "
+        f"evaluations {[r.evaluations for r in reports]} (was ~172 s with exact "
+        "closest-point queries)"
+    )
+    if not reports:
+        return out
+    reference = symmetrize(shape)
+    state = reports[-1].coeffs
+    energy = ShellEnergy(reference.coeffs, config.material)
+    grid = energy.grid
+    membrane = VitellineMembrane(reference, config.membrane_gap, level=config.membrane_level)
+    positions = grid.synthesize_stack(reference.coeffs, ("value",))[0]
+    weights = membrane_weights(grid, True)
+    target = energy(reference.coeffs, gradient=False).volume
+    free_s = median_time(lambda: energy.at_volume(state, target), repeats=21)
+    timings = {"free_s": free_s}
+    for name, with_self in (("membrane", False), ("membrane_self_contact", True)):
+        penalty = ContactPenalty(
+            membrane.distance,
+            positions,
+            weights,
+            energy.reference.area,
+            2.0 * MEMBRANE_MARGIN,
+            self_contact=make_self_contact(energy, config) if with_self else None,
+        )
+        penalty.membrane_weight = 1.0
+        timings[f"{name}_s"] = median_time(
+            lambda penalty=penalty: energy.at_volume(state, target, contact=penalty), repeats=21
+        )
+    # how much of the shell touches: grid area within 0.2 µm of the membrane
+    pos = grid.synthesize_stack(state, ("value",))[0]
+    distance = membrane.distance(pos.reshape(3, -1).T)[0].reshape(pos.shape[1:])
+    area = energy.reference.area_weights
+    touching = float(area[distance > -0.2].sum() / area.sum())
+    out.update(timings)
+    out["touching_area_fraction"] = touching
+    out["membrane_ratio"] = timings["membrane_s"] / free_s
+    out["membrane_self_contact_ratio"] = timings["membrane_self_contact_s"] / free_s
+    print_line(
+        f"membrane-active evaluation on the legacy band's gamma=20 solution ({touching:.0%} of "
+        f"the area within 0.2 um of the membrane): free {free_s * 1e3:.2f} ms, with the "
+        f"membrane {timings['membrane_s'] * 1e3:.2f} ms = {out['membrane_ratio']:.2f}x free, "
+        f"with membrane + self-contact {timings['membrane_self_contact_s'] * 1e3:.2f} ms = "
+        f"{out['membrane_self_contact_ratio']:.2f}x (target <= 2x; medians of 21, same process)"
+    )
     return out

@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
+from spharm_mech.mechanics._pairs import facing_pairs
 from spharm_mech.mechanics._spline import tricubic
 from spharm_mech.sh.transform import evaluate_many
 from spharm_mech.surface.geometry import local_geometry, parameterisation_orientation
@@ -343,14 +344,19 @@ class SelfContact:
     ``P = w Σ_pairs ω_i ω_j k(r_ij) [relu(δ − s_ij)² + relu(δ − s_ji)²] / A0²``
 
     with δ the contact distance, ω the points' reference areas (µm²), A0 the reference
-    area and ``k(r) = (1 − r²/R²)²`` a lateral kernel that lets pairs enter and leave
-    smoothly (the penalty is C¹ in the shell). The gap is measured to the tangent plane,
-    not to the point, so two sheets sampled a grid spacing apart still see each other;
+    area and ``k = (1 − r²/2R²)²``, ``r² = |S_i − S_j|² + R² |n_i + n_j|²``, a kernel that
+    is 1 for coincident points with opposite normals and lets pairs enter and leave
+    smoothly (the penalty is C¹ in the shell): only *facing* sheets repel, so neighbours
+    on one sheet (equal normals) never do. The gap is measured to the tangent plane, not
+    to the point, so two sheets sampled a grid spacing apart still see each other;
     ``radius`` must therefore exceed the grid spacing.
 
-    Pairs are found with a k-d tree (scipy's cKDTree) over the current points, queried
-    only from points that moved at least ``(exclusion − radius)/2``: by the triangle
-    inequality no other pair can qualify, so a shell that has not folded costs nothing.
+    Pairs are searched (see :meth:`pairs`) only from points that moved at least
+    ``(exclusion − radius)/2``: by the triangle inequality no other pair can be farther
+    than ``exclusion`` apart undeformed, so a shell that has not moved much costs nothing.
+    (scipy's cKDTree took 0.1–0.3 s per evaluation for this on the BDTNP grid, a plain
+    3-D search enumerated ~650k same-sheet neighbour pairs within 7 µm; the compiled hash
+    grid of :mod:`spharm_mech.mechanics._pairs` does it in milliseconds.)
 
     Parameters
     ----------
@@ -365,6 +371,10 @@ class SelfContact:
         R (µm).
     exclusion : float
         Pairs closer than this in the undeformed shell never repel (µm).
+    sample : (M,) int, optional
+        Flat grid indices of the points that take part (default: all), e.g. the grid thinned
+        near the poles (:func:`uniform_sample`); ``area_weights`` are then the areas they
+        stand for, (M,).
     """
 
     def __init__(
@@ -376,14 +386,19 @@ class SelfContact:
         contact_distance: float,
         radius: float,
         exclusion: float,
+        sample: NDArray[np.int64] | None = None,
     ) -> None:
         if not 0 < contact_distance < radius < exclusion:
             raise ValueError(
                 "self-contact needs 0 < contact_distance < radius < exclusion, got "
                 f"{contact_distance}, {radius}, {exclusion}"
             )
-        self.reference = reference_positions.reshape(3, -1).T.copy()  # (N, 3)
+        n_grid = int(np.prod(reference_positions.shape[1:]))
+        self.sample = np.arange(n_grid) if sample is None else np.asarray(sample, np.int64)
+        self.reference = reference_positions.reshape(3, -1).T[self.sample].copy()  # (M, 3)
         self.omega = np.ravel(area_weights).copy()
+        if self.omega.shape != self.sample.shape:
+            raise ValueError("area_weights must have one value per sampled point")
         self.area = float(self.omega.sum())
         self.orientation = int(orientation)
         self.contact_distance = float(contact_distance)
@@ -396,42 +411,44 @@ class SelfContact:
         self.last_pairs: NDArray[np.int64] = np.empty((0, 2), dtype=np.int64)
         self.last_points: NDArray[np.float64] = self.reference
 
-    def pairs(self, points: NDArray[np.float64]) -> NDArray[np.int64]:
-        """Candidate pairs (M, 2), i < j, of ``points`` (N, 3) (see the class docstring)."""
+    def pairs(self, points: NDArray[np.float64], normal: NDArray[np.float64]) -> NDArray[np.int64]:
+        """Candidate pairs (M, 2), i < j, of ``points`` (N, 3) with unit ``normal`` (N, 3).
+
+        A pair qualifies when ``|S_i − S_j|² + R²|n_i + n_j|² < 2R²`` (close *and* facing,
+        see the class docstring) and the points lie farther than ``exclusion`` apart on
+        the undeformed shell, found on a uniform hash grid of cell √2 R
+        (:func:`~spharm_mech.mechanics._pairs.facing_pairs`): neighbours on one smooth
+        sheet have nearly equal normals and are rejected before anything is stored.
+        """
         moved = np.linalg.norm(points - self.reference, axis=1)
         movers = np.flatnonzero(moved >= 0.5 * (self.exclusion - self.radius))
         if movers.size == 0:
             return np.empty((0, 2), dtype=np.int64)
-        tree = cKDTree(points)
-        lists = tree.query_ball_point(points[movers], self.radius)
-        counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
-        if counts.sum() == 0:
-            return np.empty((0, 2), dtype=np.int64)
-        i = np.repeat(movers, counts)
-        j = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if x])
-        far = np.sum((self.reference[i] - self.reference[j]) ** 2, axis=1) > self.exclusion**2
-        i, j = i[far], j[far]
-        pairs = np.unique(np.sort(np.stack([i, j], axis=1), axis=1), axis=0)
-        return pairs
+        return facing_pairs(points, normal, self.reference, movers, self.radius, self.exclusion)
 
     def __call__(self, d: NDArray[np.float64], gradient: bool) -> tuple[float, NDArray | None]:
         """Penalty and its grid gradients ∂P/∂(S, S_θ, S_φ) (3, 3, nθ, nφ) or None."""
         grid_shape = d.shape[2:]
-        points = d[0].reshape(3, -1).T
-        pairs = self.pairs(points)
+        sample = self.sample
+        points = d[0].reshape(3, -1).T[sample]
+        s_t = d[1].reshape(3, -1).T[sample]
+        s_p = d[2].reshape(3, -1).T[sample]
+        a = np.cross(s_t, s_p) * self.orientation
+        a_norm = np.linalg.norm(a, axis=1)
+        normal = a / a_norm[:, None]
+        pairs = self.pairs(points, normal)
         self.n_pairs = len(pairs)
         self.last_pairs = pairs
         self.last_points = points
         self.min_gap = np.inf
         if len(pairs) == 0:
             return 0.0, None
-        a = np.cross(d[1].reshape(3, -1).T, d[2].reshape(3, -1).T) * self.orientation
-        a_norm = np.linalg.norm(a, axis=1)
-        normal = a / a_norm[:, None]
         i, j = pairs[:, 0], pairs[:, 1]
         rel = points[i] - points[j]  # (M, 3)
-        r2 = np.sum(rel * rel, axis=1)
-        kernel_base = np.maximum(1.0 - r2 / self.radius**2, 0.0)
+        n_sum = normal[i] + normal[j]
+        reach2 = 2.0 * self.radius**2
+        r2 = np.sum(rel * rel, axis=1) + self.radius**2 * np.sum(n_sum * n_sum, axis=1)
+        kernel_base = np.maximum(1.0 - r2 / reach2, 0.0)
         kernel = kernel_base**2
         s_ij = np.sum(rel * normal[j], axis=1)  # i in front of j
         s_ji = -np.sum(rel * normal[i], axis=1)  # j in front of i
@@ -446,23 +463,69 @@ class SelfContact:
         n_points = points.shape[0]
         g_pos = np.zeros((n_points, 3))
         g_normal = np.zeros((n_points, 3))
-        # kernel: dk/d(rel) = −4 (1 − r²/R²)/R² · rel
-        dk = (scale * phi * (-4.0 / self.radius**2) * kernel_base)[:, None] * rel
+        # kernel k = (1 − r²/2R²)² with r² = |rel|² + R²|n_i + n_j|²:
+        # dk/d(rel) = −(2/R²)(1 − r²/2R²) rel, dk/dn_i = dk/dn_j = −2(1 − r²/2R²)(n_i + n_j)
+        dk_base = scale * phi * kernel_base
+        dk = ((-2.0 / self.radius**2) * dk_base)[:, None] * rel
+        dk_normal = (-2.0 * dk_base)[:, None] * n_sum
         # φ: d/ds relu(δ − s)² = −2 relu(δ − s)
         c_ij = (-2.0 * scale * kernel * short_ij)[:, None]
         c_ji = (-2.0 * scale * kernel * short_ji)[:, None]
         d_rel = dk + c_ij * normal[j] - c_ji * normal[i]  # ∂P/∂rel, rel = S_i − S_j
         np.add.at(g_pos, i, d_rel)
         np.add.at(g_pos, j, -d_rel)
-        np.add.at(g_normal, j, c_ij * rel)
-        np.add.at(g_normal, i, -c_ji * rel)
+        np.add.at(g_normal, j, c_ij * rel + dk_normal)
+        np.add.at(g_normal, i, -c_ji * rel + dk_normal)
         # n = a/|a|: ∂P/∂a = (I − n nᵀ) ∂P/∂n / |a|; a = ±S_θ × S_φ
         g_a = (g_normal - np.sum(g_normal * normal, axis=1)[:, None] * normal) / a_norm[:, None]
         g_a *= self.orientation
-        s_t = d[1].reshape(3, -1).T
-        s_p = d[2].reshape(3, -1).T
-        grads = np.empty((3, 3, *grid_shape))
-        grads[0] = g_pos.T.reshape(3, *grid_shape)
-        grads[1] = np.cross(s_p, g_a).T.reshape(3, *grid_shape)  # ∂(g·(S_θ×S_φ))/∂S_θ
-        grads[2] = np.cross(g_a, s_t).T.reshape(3, *grid_shape)
-        return value, grads
+        grads = np.zeros((3, 3, int(np.prod(grid_shape))))
+        grads[0][:, sample] = g_pos.T
+        grads[1][:, sample] = np.cross(s_p, g_a).T  # ∂(g·(S_θ×S_φ))/∂S_θ
+        grads[2][:, sample] = np.cross(g_a, s_t).T
+        return value, grads.reshape(3, 3, *grid_shape)
+
+
+def uniform_sample(
+    positions: NDArray[np.float64], area_weights: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], NDArray[np.float64], float]:
+    """Grid points thinned along φ near the poles to about the θ spacing.
+
+    The Gauss–Legendre × uniform-φ grid crowds its nodes at the poles (224 per ring at
+    L = 36); for contact a near-uniform sample does as well and costs a fraction.
+
+    Parameters
+    ----------
+    positions : (3, nθ, nφ) float
+    area_weights : (nθ, nφ) float
+
+    Returns
+    -------
+    sample : (M,) int
+        Flat grid indices.
+    omega : (M,) float
+        The area each sampled point stands for (the sum over its φ block, µm²).
+    spacing : float
+        The largest spacing between neighbouring sampled points (99th percentile, µm).
+    """
+    n_theta, n_phi = positions.shape[1:]
+    step_theta = np.linalg.norm(np.diff(positions, axis=1), axis=0)  # (nθ−1, nφ)
+    row_theta = np.empty(n_theta)
+    row_theta[:-1] = step_theta.max(axis=1)
+    row_theta[-1] = row_theta[-2]
+    row_theta[1:-1] = np.maximum(row_theta[1:-1], step_theta[:-1].max(axis=1))
+    row_phi = np.linalg.norm(positions - np.roll(positions, 1, axis=2), axis=0).max(axis=1)
+    samples, omegas, spacings = [], [], []
+    for row in range(n_theta):  # one entry per θ row (~100), not per point
+        stride = int(max(1, np.floor(row_theta[row] / max(row_phi[row], 1e-12))))
+        while n_phi % stride:  # blocks tile the ring exactly
+            stride -= 1
+        cols = np.arange(0, n_phi, stride)
+        samples.append(row * n_phi + cols)
+        omegas.append(area_weights[row].reshape(-1, stride).sum(axis=1))
+        spacings.append(max(row_theta[row], stride * row_phi[row]))
+    return (
+        np.concatenate(samples),
+        np.concatenate(omegas),
+        float(np.percentile(spacings, 99)),
+    )

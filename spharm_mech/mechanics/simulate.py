@@ -42,12 +42,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.mechanics.constraints import VitellineMembrane, self_intersecting_triangles
-from spharm_mech.mechanics.contact import SelfContact
+from spharm_mech.mechanics.contact import SelfContact, uniform_sample
 from spharm_mech.mechanics.energy import ShellEnergy, volume
 from spharm_mech.mechanics.material import Material
 from spharm_mech.mechanics.solve import FreeCoefficients, SolverSettings, minimise
 from spharm_mech.surface.align import symmetrize
 from spharm_mech.surface.shape import SHShape
+
+#: Points closer than this (µm) in the undeformed shell never repel each other: about six
+#: cell diameters, less than the walls of any fold that closes (the furrow's mouth is at
+#: least twice its depth around), and it keeps the contact search to points that moved
+#: more than ~15 µm.
+SELF_CONTACT_EXCLUSION = 40.0
 
 
 class ConstraintViolation(RuntimeError):
@@ -364,21 +370,20 @@ def simulate(
 def make_self_contact(probe: ShellEnergy, config: SimulationConfig) -> SelfContact:
     """The self-contact term of a simulation on ``probe``'s grid (defaults: see config)."""
     pos = probe.grid.synthesize_stack(probe.reference_coeffs, ("value",))[0]
-    # the sheets must see each other between grid points: R above the largest node spacing
-    step_theta = np.linalg.norm(np.diff(pos, axis=1), axis=0)
-    step_phi = np.linalg.norm(pos - np.roll(pos, 1, axis=2), axis=0)
-    spacing = float(max(np.percentile(step_theta, 99), np.percentile(step_phi, 99)))
+    sample, omega, spacing = uniform_sample(pos, probe.reference.area_weights)
     distance = (
         config.material.thickness if config.contact_distance is None else config.contact_distance
     )
+    # the sheets must see each other between sampled points: R above their spacing
     radius = max(1.5 * spacing, 2.0 * distance)
     return SelfContact(
         pos,
-        probe.reference.area_weights,
+        omega,
         probe.orientation,
         contact_distance=distance,
         radius=radius,
-        exclusion=3.0 * radius,
+        exclusion=max(3.0 * radius, SELF_CONTACT_EXCLUSION),
+        sample=sample,
     )
 
 
