@@ -145,6 +145,10 @@ def test_samples_read_cleanly():
     assert len(read_gene_table(_write(GENES.encode(), ".tsv"))) == 3
     assert read_shp3(_write(SHP3.encode(), ".shp3")).lmax == 2
     assert len(read_cells(_write(CELLS.encode(), ".csv"))[0]) == 2
+    from spharm_mech.io.mesh import read_mesh_fields
+
+    fields = read_mesh_fields(_write(PLY.encode(), ".ply"), 120)
+    assert list(fields) == ["sna"] and (fields["sna"] == 0.5).all()
 
 
 @pytest.mark.parametrize("name", sorted(TRACK_SAMPLES))
@@ -216,3 +220,37 @@ def test_fuzz_cells(blob):
         assert np.isfinite(tensors).all()
 
     _check(read_cells, blob, ".csv", ok)
+
+
+def _ply() -> str:
+    verts = np.random.default_rng(0).normal(size=(120, 3)) * 50
+    head = [
+        "ply", "format ascii 1.0", "element vertex 120", "property float x", "property float y",
+        "property float z", "property float sna", "element face 2",
+        "property list uchar int vertex_indices", "end_header",
+    ]
+    rows = [f"{x:.3f} {y:.3f} {z:.3f} 0.5" for x, y, z in verts]
+    return "\n".join([*head, *rows, "3 0 1 2", "3 1 2 3"]) + "\n"
+
+
+PLY = _ply()
+
+
+@FUZZ
+@given(blob=mutated(PLY))
+def test_fuzz_ply_points_mesh_and_vertex_fields(blob):
+    """open3d (points, mesh) and meshio (vertex properties; it loops forever on a header
+    without end_header and calls sys.exit on some errors unless guarded)."""
+    from spharm_mech.io.mesh import read_mesh_fields
+    from spharm_mech.reconstruct.mesh import load_mesh
+
+    _check(lambda p: read_table_points_ply(p), blob, ".ply", _points_ok)
+    _check(load_mesh, blob, ".ply", lambda r: np.testing.assert_array_equal(
+        np.isfinite(r[0]), True))
+    _check(lambda p: read_mesh_fields(p, 120), blob, ".ply", _genes_ok)
+
+
+def read_table_points_ply(path):
+    from spharm_mech.io.points import read_ply_points
+
+    return read_ply_points(path, min_points=3)

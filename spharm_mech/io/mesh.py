@@ -75,11 +75,16 @@ def read_mesh_fields(path: str | os.PathLike, n_vertices: int) -> dict[str, NDAr
     path = Path(path)
     if path.suffix.lower() != ".ply":
         return {}
-    import meshio
+    from meshio import ply  # its reader directly: meshio.read() calls sys.exit on a bad file
 
+    with open(path, "rb") as fh:
+        head = fh.read(65536)
+    # meshio loops forever on a header without end_header: check the header first
+    if not head.startswith(b"ply") or b"end_header" not in head:
+        raise InputError(f"{path}: not a PLY file (no 'ply' magic or no end_header)")
     try:
-        mesh = meshio.read(path, file_format="ply")
-    except Exception as exc:  # meshio raises many types for a malformed PLY
+        mesh = ply.read(str(path))
+    except Exception as exc:  # meshio's PLY reader raises many types for a malformed file
         raise InputError(f"{path}: cannot read PLY vertex properties ({exc})") from None
     skip = {"nx", "ny", "nz", "red", "green", "blue", "alpha", "s", "t", "u", "v"}
     out: dict[str, NDArray[np.float64]] = {}
