@@ -312,9 +312,9 @@ class ContactPenalty:
         if self.membrane is not None:
             step = pos - self.reference_positions
             reach = self.membrane.gap - self.margin
-            moved = (
-                step[0] ** 2 + step[1] ** 2 + step[2] ** 2 > reach * abs(reach)
-            ) & (self.weights > 0)
+            moved = (step[0] ** 2 + step[1] ** 2 + step[2] ** 2 > reach * abs(reach)) & (
+                self.weights > 0
+            )
             if moved.any():
                 dist, normal = self.membrane(pos[:, moved].T)
                 self.max_distance = float(dist.max())

@@ -46,7 +46,9 @@ from spharm_mech.mechanics.contact import SelfContact, uniform_sample
 from spharm_mech.mechanics.energy import ShellEnergy, volume
 from spharm_mech.mechanics.material import Material
 from spharm_mech.mechanics.solve import FreeCoefficients, SolverSettings, minimise
+from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import symmetrize
+from spharm_mech.surface.geometry import surface_geometry
 from spharm_mech.surface.shape import SHShape
 
 #: Points closer than this (µm) in the undeformed shell never repel each other: about six
@@ -85,6 +87,12 @@ class SimulationConfig:
     contact_distance: float | None = None
     #: γ bisection steps after a self-intersecting step (0: stop at once)
     bisection_steps: int = 3
+    #: re-check every step on a grid with twice the nodes (∮K dA/4π, volume, energy)
+    quadrature_check: bool = True
+    #: relative energy difference on the check grid above which a step is flagged
+    quadrature_tolerance: float = 1e-4
+    #: |∮K dA/4π − 1| above which a step is flagged
+    gauss_tolerance: float = 1e-6
 
     def __post_init__(self) -> None:
         if self.curvature_mode not in ("paper", "additive"):
@@ -115,6 +123,8 @@ class StepReport:
     contact: dict = field(default_factory=dict)
     #: True for a step of the γ bisection after a self-intersecting step
     bisection: bool = False
+    #: the quadrature check on a grid with twice the nodes (see :class:`QuadratureCheck`)
+    quadrature: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         """JSON-ready summary (without coefficients)."""
@@ -195,6 +205,7 @@ def simulate(
     on_step: Callable[[StepReport], None] | None = None,
     stop_on_violation: bool = True,
     events: Sequence | None = None,
+    activity_on: Callable[[SHGrid], NDArray[np.float64]] | None = None,
 ) -> list[StepReport]:
     """Run the γ steps on a canonical shape with an activity map.
 
@@ -218,6 +229,11 @@ def simulate(
         One object per activity layer with ``gamma`` and ``stiffness_ratio`` attributes
         (e.g. :class:`~spharm_mech.activity.ActivityEvent`), None meaning the step's γ
         and ``config.stiffness_ratio`` (module docstring).
+    activity_on : callable, optional
+        ``activity_on(grid) -> (E, nθ', nφ')`` the same maps on another grid (e.g.
+        :func:`~spharm_mech.activity.activity_map` with the thresholds found on the solver
+        grid): the quadrature check then also recomputes each step's energy on a grid with
+        twice the nodes. Without it only the geometry (∮K dA, volume) is re-checked.
 
     Returns
     -------
@@ -231,36 +247,10 @@ def simulate(
     ref_coeffs = reference.coeffs
     probe = ShellEnergy(ref_coeffs, config.material)
     grid = probe.grid
-    layers = np.clip(np.asarray(activity, dtype=float), 0.0, 1.0)
-    layers = layers[None] if layers.ndim == 2 else layers
-    if layers.shape[1:] != (grid.n_theta, grid.n_phi):
-        raise ValueError(
-            f"activity must be on the {grid.n_theta}x{grid.n_phi} grid, got {layers.shape}"
-        )
-    events = list(events) if events is not None else [None] * len(layers)
-    if len(events) != len(layers):
-        raise ValueError(f"{len(layers)} activity maps but {len(events)} events")
-    if config.mirror:
-        layers = np.stack([mirror_grid_values(layer) for layer in layers])
-    gamma_last = float(config.gamma_steps[-1])
-    gamma_share = np.array(
-        [1.0 if getattr(e, "gamma", None) is None else float(e.gamma) / gamma_last for e in events]
-    )
-    stiffness = np.array(
-        [
-            config.stiffness_ratio if getattr(e, "stiffness_ratio", None) is None
-            else float(e.stiffness_ratio)
-            for e in events
-        ]
-    )
-    activity, gamma_node_share, lam_minus_one = combine_events(layers, gamma_share, stiffness)
-    h0 = probe.reference.mean_curvature
+    events = list(events) if events is not None else None
+    fields = step_fields(probe, activity, events, config)
+    activity, c_ref, h0 = fields.activity, fields.c_ref, fields.reference_mean_curvature
     weights = probe.reference.area_weights
-    if config.reference_curvature is None:
-        active_area = float(np.sum(weights * activity))
-        c_ref = -float(np.sum(weights * activity * h0)) / max(active_area, 1e-300)
-    else:
-        c_ref = float(config.reference_curvature)
     target_volume = volume(ref_coeffs, grid, probe.orientation, gradient=False)[0]
     log(
         f"simulate: L={reference.lmax}, grid {grid.n_theta}x{grid.n_phi}, mirror={config.mirror}, "
@@ -274,16 +264,11 @@ def simulate(
     start = free.base.copy()
     reports = []
     failures: list[str] = []
-    bending_scale = 1.0 + lam_minus_one
-    stretch_scale = 1.0 + activity * (config.stretch_ratio - 1.0)
-    if config.legacy_stiffness:
-        # the original: passive bending modulus μ (not k_b), term 16× Eq. 4, and λ on both
-        legacy_factor = 16.0 * config.material.shear_modulus / config.material.bending_modulus
-        bending_scale = bending_scale * legacy_factor
-        stretch_scale = 1.0 + lam_minus_one
-    if np.any(gamma_share != 1.0):
-        # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
-        c_ref = c_ref * gamma_node_share
+    bending_scale, stretch_scale = fields.bending_scale, fields.stretch_scale
+    c_ref_grid = fields.c_ref_grid
+    fine = None
+    if config.quadrature_check:
+        fine = QuadratureCheck(probe, reference, activity_on, events, config, fields)
     self_contact = None
     if config.self_contact:
         self_contact = make_self_contact(probe, config)
@@ -298,7 +283,7 @@ def simulate(
             ref_coeffs,
             config.material,
             preferred_curvature=preferred_curvature(
-                h0, activity, gamma, c_ref, config.curvature_mode
+                h0, activity, gamma, c_ref_grid, config.curvature_mode
             ),
             bending_scale=bending_scale,
             stretch_scale=stretch_scale,
@@ -315,7 +300,10 @@ def simulate(
             label=f"gamma={gamma:g}",
             log=log,
         )
-        return check_step(result, gamma, membrane, config, self_contact, bisection, log)
+        report = check_step(result, gamma, membrane, config, self_contact, bisection, log)
+        if fine is not None:
+            report.quadrature = fine(report, energy, log)
+        return report
 
     clean_gamma, clean_start = None, start
     for gamma in config.gamma_steps:
@@ -474,6 +462,181 @@ def check_step(
         f"|grad|={result.gradient_norm:.2e}, {result.wall_time:.1f}s"
     )
     return report
+
+
+@dataclass
+class StepFields:
+    """Per-node fields of a simulation on one grid (see :func:`step_fields`)."""
+
+    activity: NDArray[np.float64]
+    layers: NDArray[np.float64]
+    c_ref: float
+    c_ref_grid: NDArray[np.float64]
+    reference_mean_curvature: NDArray[np.float64]
+    bending_scale: NDArray[np.float64]
+    stretch_scale: NDArray[np.float64]
+
+
+def step_fields(
+    probe: ShellEnergy,
+    activity: NDArray[np.float64],
+    events: Sequence | None,
+    config: SimulationConfig,
+    *,
+    c_ref: float | None = None,
+) -> StepFields:
+    """Activity, C_ref per node and stiffness scales on ``probe``'s grid.
+
+    Parameters
+    ----------
+    probe : ShellEnergy
+        Energy of the reference on the grid (its mean curvature and area weights are used).
+    activity : (nθ, nφ) or (E, nθ, nφ) float
+        One map or one map per event, on ``probe.grid``.
+    events : sequence or None
+        Objects with ``gamma`` / ``stiffness_ratio`` (None: the step's γ and the config's λ).
+    c_ref : float, optional
+        Use this reference curvature (e.g. the solver grid's, on a check grid) instead of
+        ``config.reference_curvature`` or the active region's mean curvature.
+    """
+    grid = probe.grid
+    layers = np.clip(np.asarray(activity, dtype=float), 0.0, 1.0)
+    layers = layers[None] if layers.ndim == 2 else layers
+    if layers.shape[1:] != (grid.n_theta, grid.n_phi):
+        raise ValueError(
+            f"activity must be on the {grid.n_theta}x{grid.n_phi} grid, got {layers.shape}"
+        )
+    events = list(events) if events is not None else [None] * len(layers)
+    if len(events) != len(layers):
+        raise ValueError(f"{len(layers)} activity maps but {len(events)} events")
+    if config.mirror:
+        layers = np.stack([mirror_grid_values(layer) for layer in layers])
+    gamma_last = float(config.gamma_steps[-1])
+    gamma_share = np.array(
+        [1.0 if getattr(e, "gamma", None) is None else float(e.gamma) / gamma_last for e in events]
+    )
+    stiffness = np.array(
+        [
+            config.stiffness_ratio
+            if getattr(e, "stiffness_ratio", None) is None
+            else float(e.stiffness_ratio)
+            for e in events
+        ]
+    )
+    union, gamma_node_share, lam_minus_one = combine_events(layers, gamma_share, stiffness)
+    h0 = probe.reference.mean_curvature
+    weights = probe.reference.area_weights
+    if c_ref is None and config.reference_curvature is None:
+        active_area = float(np.sum(weights * union))
+        c_ref = -float(np.sum(weights * union * h0)) / max(active_area, 1e-300)
+    elif c_ref is None:
+        c_ref = float(config.reference_curvature)
+    bending_scale = 1.0 + lam_minus_one
+    stretch_scale = 1.0 + union * (config.stretch_ratio - 1.0)
+    if config.legacy_stiffness:
+        # the original: passive bending modulus μ (not k_b), term 16× Eq. 4, and λ on both
+        legacy_factor = 16.0 * config.material.shear_modulus / config.material.bending_modulus
+        bending_scale = bending_scale * legacy_factor
+        stretch_scale = 1.0 + lam_minus_one
+    # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
+    c_ref_grid = c_ref * gamma_node_share if np.any(gamma_share != 1.0) else np.full_like(h0, c_ref)
+    return StepFields(union, layers, float(c_ref), c_ref_grid, h0, bending_scale, stretch_scale)
+
+
+class QuadratureCheck:
+    """Re-checks a step's solution on a grid with twice the nodes.
+
+    Reports ∮K dA / 4π on both grids (a topological invariant: 1 for a closed genus-0
+    surface), the volume and, when the activity can be rebuilt on the finer grid
+    (``activity_on``), the energy; flags the step when the energy differs by more than
+    ``config.quadrature_tolerance`` (relative) or ∮K/4π is off 1 by more than
+    ``config.gauss_tolerance``.
+    """
+
+    #: Node-count factor of the check grid (oversampling × √2 → twice the nodes).
+    REFINEMENT = np.sqrt(2.0)
+
+    def __init__(self, probe, reference, activity_on, events, config, fields) -> None:
+        self.config = config
+        self.grid = probe.grid
+        self.fine_grid = SHGrid(probe.lmax, oversampling=probe.grid.oversampling * self.REFINEMENT)
+        self.orientation = probe.orientation
+        self.fine_energy = None
+        self.fields = None
+        if activity_on is not None:
+            fine_probe = ShellEnergy(reference.coeffs, config.material, grid=self.fine_grid)
+            layers = np.asarray(activity_on(self.fine_grid), dtype=float)
+            self.fields = step_fields(fine_probe, layers, events, config, c_ref=fields.c_ref)
+            self.fine_probe = fine_probe
+
+    def __call__(self, report: StepReport, energy: ShellEnergy, log) -> dict:
+        config = self.config
+        coarse = surface_geometry(report.coeffs, self.grid)
+        fine = surface_geometry(report.coeffs, self.fine_grid)
+        gauss = coarse.integrate(coarse.gaussian_curvature) / (4.0 * np.pi)
+        gauss_fine = fine.integrate(fine.gaussian_curvature) / (4.0 * np.pi)
+        vol = volume(report.coeffs, self.grid, self.orientation, gradient=False)[0]
+        vol_fine = volume(report.coeffs, self.fine_grid, self.orientation, gradient=False)[0]
+        out = {
+            "grid": [self.grid.n_theta, self.grid.n_phi],
+            "check_grid": [self.fine_grid.n_theta, self.fine_grid.n_phi],
+            "gauss_total": float(gauss),
+            "gauss_total_check": float(gauss_fine),
+            "volume_relative_difference": float(abs(vol_fine - vol) / abs(vol)),
+            "energy_check": None,
+            "energy_relative_difference": None,
+        }
+        problems = []
+        if abs(gauss - 1.0) > config.gauss_tolerance:
+            problems.append(
+                f"total Gaussian curvature/4pi {gauss:.9f} (off 1 by > {config.gauss_tolerance:g})"
+            )
+        if self.fields is not None:
+            f = self.fields
+            c0 = preferred_curvature(
+                f.reference_mean_curvature,
+                f.activity,
+                report.gamma,
+                f.c_ref_grid,
+                config.curvature_mode,
+            )
+            check = ShellEnergy(
+                self.fine_probe.reference_coeffs,
+                config.material,
+                preferred_curvature=c0,
+                bending_scale=f.bending_scale,
+                stretch_scale=f.stretch_scale,
+                grid=self.fine_grid,
+            )(report.coeffs, gradient=False).total
+            total = report.energy["total"]
+            rel = abs(check - total) / max(abs(total), 1e-300)
+            out["energy_check"] = float(check)
+            out["energy_relative_difference"] = float(rel)
+            if rel > config.quadrature_tolerance:
+                problems.append(
+                    f"energy on the check grid differs by {rel:.1e} (> "
+                    f"{config.quadrature_tolerance:g})"
+                )
+        out["ok"] = not problems
+        if problems:
+            advice = (
+                f"refine the quadrature: simulation key oversampling (now "
+                f"{self.grid.oversampling:g}; the check grid is "
+                f"{self.grid.oversampling * self.REFINEMENT:.3g})"
+            )
+            out["warning"] = "; ".join(problems) + "; " + advice
+            log(f"gamma={report.gamma:g}: WARNING quadrature: {out['warning']}")
+        else:
+            log(
+                f"gamma={report.gamma:g}: quadrature ok on {out['check_grid'][0]}x"
+                f"{out['check_grid'][1]}: int K/4pi {gauss:.10f}"
+                + (
+                    f", energy differs by {out['energy_relative_difference']:.1e}"
+                    if out["energy_relative_difference"] is not None
+                    else ""
+                )
+            )
+        return out
 
 
 def write_step(report: StepReport, reference: SHShape, out_dir: Path, index: int) -> Path:

@@ -420,8 +420,7 @@ def minimise(
         objective(x / scale, np.empty(0))  # the penetration and gaps at the accepted point
         membrane_ok = membrane is None or state["max_distance"] <= -MEMBRANE_MARGIN
         contact_ok = self_contact is None or (
-            self_contact.n_pairs == 0
-            or self_contact.min_gap >= 0.5 * self_contact.contact_distance
+            self_contact.n_pairs == 0 or self_contact.min_gap >= 0.5 * self_contact.contact_distance
         )
         if membrane_ok and contact_ok:
             break
