@@ -102,6 +102,12 @@ simulation:
   volume_tolerance: 1.0e-6 # accepted |dV|/V of a step
   membrane_tolerance: 0.01 # accepted membrane penetration, um
   legacy_stiffness: false  # true: the original code's stiffness handling (comparison only)
+  self_contact: true       # repel parts of the shell a fold brings together
+  contact_distance: null   # gap a fold may close to, um (null: the shell thickness)
+  bisection_steps: 3       # gamma bisections after a self-intersecting step
+  quadrature_check: true   # re-check each step on a grid with twice the nodes
+  quadrature_tolerance: 1.0e-4  # flag a step whose energy differs more there (relative)
+  gauss_tolerance: 1.0e-6  # flag a step whose int K dA/4pi is off 1 by more
   solver:
     algorithm: LD_LBFGS    # gradient-based default; LN_SBPLX = SubPlex (the original's)
     ftol_rel: 1.0e-10      # relative energy change to stop

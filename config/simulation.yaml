@@ -12,6 +12,12 @@ membrane_gap: 5.25         # vitelline membrane offset (um): h/2 + 5 um
 mirror: true               # sagittal mirror symmetry (about 40 % fewer unknowns)
 lmax_fit: null             # highest free degree (null = the shape's Lmax)
 legacy_stiffness: false    # true = the original code's stiffness handling (for comparison only)
+self_contact: true         # repel parts of the shell a fold brings together
+contact_distance: null     # gap a fold may close to (um); null = the shell thickness
+bisection_steps: 3         # gamma bisections after a self-intersecting step
+quadrature_check: true     # re-check each step on a grid with twice the nodes
+quadrature_tolerance: 1.0e-4  # flag a step whose energy differs more there (relative)
+gauss_tolerance: 1.0e-6    # flag a step whose int K dA/4pi is off 1 by more
 solver:
   algorithm: LD_LBFGS      # gradient-based (default); LN_SBPLX = SubPlex (the original), same objective
   ftol_rel: 1.0e-10

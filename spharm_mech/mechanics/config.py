@@ -76,7 +76,7 @@ def simulation_from_dict(
 
 
 #: Range rules of the keys (those of workflow/schemas/config.schema.yaml): kind, bound.
-#: "gt"/"ge": a number > or >= the bound; "int": an integer >= the bound; "int?": or null.
+#: "gt"/"ge": a number > or >= the bound; "int": an integer >= the bound; a "?": or null.
 _CONFIG_RULES: dict[str, tuple[str, float]] = {
     "gamma_steps": ("gt", 0.0),
     "stiffness_ratio": ("gt", 0.0),
@@ -87,6 +87,10 @@ _CONFIG_RULES: dict[str, tuple[str, float]] = {
     "membrane_level": ("int", 2),
     "volume_tolerance": ("gt", 0.0),
     "membrane_tolerance": ("ge", 0.0),
+    "contact_distance": ("gt?", 0.0),
+    "bisection_steps": ("int", 0),
+    "quadrature_tolerance": ("gt", 0.0),
+    "gauss_tolerance": ("gt", 0.0),
 }
 _SOLVER_RULES: dict[str, tuple[str, float]] = {
     "ftol_rel": ("gt", 0.0),
@@ -137,7 +141,7 @@ def _check_values(data: Mapping, rules: Mapping[str, tuple[str, float]], where: 
         if key not in rules:
             continue
         kind, bound = rules[key]
-        if kind == "int?" and value is None:
+        if kind.endswith("?") and value is None:
             continue
         values = value if isinstance(value, list | tuple) else [value]
         for v in values:
@@ -145,8 +149,9 @@ def _check_values(data: Mapping, rules: Mapping[str, tuple[str, float]], where: 
                 ok = isinstance(v, int) and not isinstance(v, bool) and v >= bound
                 need = f"an integer >= {bound}"
             else:
-                ok = _is_number(v) and (v > bound if kind == "gt" else v >= bound)
-                need = f"a number {'>' if kind == 'gt' else '>='} {bound:g}"
+                strict = kind.startswith("gt")
+                ok = _is_number(v) and (v > bound if strict else v >= bound)
+                need = f"a number {'>' if strict else '>='} {bound:g}"
             if not ok:
                 raise InputError(f"{where}: {key} must be {need}, got {value!r}")
 

@@ -107,7 +107,23 @@ def simulate_shape(
 
     status, error = "ok", None
     try:
-        simulate(shape, layers, config, log=log, on_step=on_step, events=events)
+        simulate(
+            shape,
+            layers,
+            config,
+            log=log,
+            on_step=on_step,
+            events=events,
+            # the same maps on the quadrature-check grid, with the thresholds found here
+            activity_on=lambda other: np.stack(
+                [
+                    activity_map(
+                        shape, event, grid=other, threshold=maps[event.field_name].threshold
+                    ).values_grid
+                    for event in events
+                ]
+            ),
+        )
     except ConstraintViolation as exc:
         status, error = "failed", str(exc)
     problem.for_steps([step["gamma"] for step in steps]).save(out / "solver_grid.npz")

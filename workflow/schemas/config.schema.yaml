@@ -201,6 +201,12 @@ properties:
       volume_tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 1.0e-6}
       membrane_tolerance: {type: number, minimum: 0, default: 0.01}
       legacy_stiffness: {type: boolean, default: false}
+      self_contact: {type: boolean, default: true}
+      contact_distance: {type: [number, "null"], exclusiveMinimum: 0, default: null}
+      bisection_steps: {type: integer, minimum: 0, default: 3}
+      quadrature_check: {type: boolean, default: true}
+      quadrature_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
+      gauss_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-6}
       solver:
         type: object
         additionalProperties: false
