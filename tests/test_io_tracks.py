@@ -105,6 +105,8 @@ def test_comment_line_in_tsv_and_semicolons(tmp_path):
     text = "# exported\n" + TRACKMATE_OLD.replace(",", ";")
     df = read_tracks(_write(tmp_path, "semi.csv", text))
     assert df["z"].tolist() == [30.0, 30.5]
+    spaced = read_tracks(_write(tmp_path, "plain.txt", "track_id  t x y z\n3 0 1 2 3\n3 5 1 2 4\n"))
+    assert spaced["track_id"].tolist() == [3, 3] and spaced["z"].tolist() == [3.0, 4.0]
 
 
 TRACKMATE_XML = """<?xml version="1.0" encoding="UTF-8"?>

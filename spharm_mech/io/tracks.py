@@ -210,13 +210,20 @@ def _first_line(path: Path) -> str:
 
 
 def sniff_separator(path: Path) -> str:
-    """Tab if the first data line has one, else ``;`` if it has no comma, else ``,``."""
+    """Tab if the first data line has one, else ``;`` if it has no comma, else ``,``;
+    runs of spaces (``\\s+``) for a line with none of these but spaces between words."""
     first = _first_line(path)
     if "\t" in first:
         return "\t"
     if ";" in first and "," not in first:
         return ";"
+    if "," not in first and len(first.split()) > 1:
+        return r"\s+"
     return ","
+
+
+def _n_fields(line: str, sep: str) -> int:
+    return len(line.split()) if sep == r"\s+" else len(line.split(sep))
 
 
 def _read_text_table(path: Path, sep: str, **kwargs) -> pd.DataFrame:
@@ -289,7 +296,7 @@ def _read_typed(
         top = [fh.readline() for _ in range(n_header + 2)]
     if any(not line.strip() or "#" in line or '"' in line for line in top):
         return None
-    if len(top[0].split(sep)) != len(top[-1].split(sep)):
+    if _n_fields(top[0], sep) != _n_fields(top[-1], sep):
         return None
     names = list(dict.fromkeys(mapping.values()))
     dtype: dict = dict.fromkeys(names, "float64")
@@ -358,7 +365,9 @@ def _read_delimited(path: Path, mapping_in: Mapping[str, str] | None):
         path, sep, mapping, source, n_header
     )
     if kind == "TrackMate":
-        kind = {"\t": "TrackMate TSV", ";": "TrackMate CSV (;)"}.get(sep, "TrackMate CSV")
+        kind = {"\t": "TrackMate TSV", ";": "TrackMate CSV (;)", r"\s+": "TrackMate table"}.get(
+            sep, "TrackMate CSV"
+        )
         kind += " (v7 header)" if n_header == 3 else ""
     elif kind == "plain":
         stated = {"length": "um", "time": "min"}  # the plain format's convention

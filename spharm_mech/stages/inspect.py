@@ -217,7 +217,7 @@ def detect_kind(path: PathLike, columns=None) -> str:
     sep = sniff_separator(p)
     with open(p, encoding="utf-8", errors="replace") as fh:
         header = next((ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")), "")
-    if sep == "," and "," not in header:  # whitespace-separated (BDTNP geometry.txt)
+    if sep in (",", r"\s+") and "," not in header:  # whitespace-separated (geometry.txt)
         names = header.split()
     else:
         names = [c.strip() for c in header.split(sep)]
