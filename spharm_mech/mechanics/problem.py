@@ -12,8 +12,9 @@ reference's mean curvature over the active region, and C0 per γ step follows
 ``solver_grid.npz`` (keys in :data:`SOLVER_GRID_KEYS`); together with the reference
 ``.shp3`` it is enough to rebuild every step's :class:`ShellEnergy` without the run's
 inputs (:func:`load_problem`). The SH ``activity`` field of a run's ``activity.shp3`` is
-for viewing only: a binary map projected on SH rings (about [−0.15, 1.18]) and gives a
-6–10 % different bending energy.
+for viewing only: a binary map projected on SH rings (about [−0.15, 1.18]); used in
+place of the grid map it changes the bending energy by percents (BDTNP dorsal band:
++12 % at γ = 2, +3.6 % at γ = 20).
 """
 
 from __future__ import annotations
