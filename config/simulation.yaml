@@ -15,6 +15,7 @@ legacy_stiffness: false    # true = the original code's stiffness handling (for 
 self_contact: true         # repel parts of the shell a fold brings together
 contact_distance: null     # gap a fold may close to (um); null = the shell thickness
 bisection_steps: 3         # gamma bisections after a self-intersecting step
+oversampling: null         # quadrature nodes per (Lmax+1) in theta (null = 3); raise if a step is flagged
 quadrature_check: true     # re-check each step on a grid with twice the nodes
 quadrature_tolerance: 1.0e-4  # flag a step whose energy differs more there (relative)
 gauss_tolerance: 1.0e-6    # flag a step whose int K dA/4pi is off 1 by more

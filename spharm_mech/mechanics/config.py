@@ -89,6 +89,7 @@ _CONFIG_RULES: dict[str, tuple[str, float]] = {
     "membrane_tolerance": ("ge", 0.0),
     "contact_distance": ("gt?", 0.0),
     "bisection_steps": ("int", 0),
+    "oversampling": ("gt?", 1.0),
     "quadrature_tolerance": ("gt", 0.0),
     "gauss_tolerance": ("gt", 0.0),
 }

@@ -33,14 +33,13 @@ from spharm_mech.mechanics.energy import ShellEnergy, volume
 from spharm_mech.mechanics.material import Material
 from spharm_mech.mechanics.simulate import (
     SimulationConfig,
-    combine_events,
-    mirror_grid_values,
     preferred_curvature,
+    solver_grid,
+    step_fields,
 )
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import symmetrize
-from spharm_mech.surface.geometry import surface_geometry
-from spharm_mech.surface.shape import SHShape, default_grid
+from spharm_mech.surface.shape import SHShape
 
 #: Format tag stored in ``solver_grid.npz`` (bump when keys change meaning).
 SOLVER_GRID_FORMAT = "spharm-mech solver_grid v1"
@@ -246,50 +245,14 @@ def build_problem(
     """
     config = config or SimulationConfig()
     reference = symmetrize(shape) if config.mirror else shape.copy()
-    grid = default_grid(reference.lmax)  # what ShellEnergy picks when given no grid
-    layers = np.clip(np.asarray(activity, dtype=float), 0.0, 1.0)
-    layers = layers[None] if layers.ndim == 2 else layers
-    if layers.ndim != 3 or layers.shape[1:] != (grid.n_theta, grid.n_phi):
-        raise ValueError(
-            f"activity must be on the {grid.n_theta}x{grid.n_phi} grid, got {layers.shape}"
-        )
-    events = list(events) if events is not None else [None] * len(layers)
-    if len(events) != len(layers):
-        raise ValueError(f"{len(layers)} activity maps but {len(events)} events")
-    if config.mirror:
-        layers = np.stack([mirror_grid_values(layer) for layer in layers])
-    gamma_last = float(config.gamma_steps[-1])
-    gamma_share = np.array(
-        [1.0 if getattr(e, "gamma", None) is None else float(e.gamma) / gamma_last for e in events]
-    )
-    stiffness = np.array(
-        [
-            config.stiffness_ratio
-            if getattr(e, "stiffness_ratio", None) is None
-            else float(e.stiffness_ratio)
-            for e in events
-        ]
-    )
-    activity, node_share, lam_minus_one = combine_events(layers, gamma_share, stiffness)
-    geometry = surface_geometry(reference.coeffs, grid)
-    h0 = geometry.mean_curvature
-    weights = geometry.area_weights
-    if config.reference_curvature is None:
-        active_area = float(np.sum(weights * activity))
-        c_ref = -float(np.sum(weights * activity * h0)) / max(active_area, 1e-300)
-    else:
-        c_ref = float(config.reference_curvature)
-    bending_scale = 1.0 + lam_minus_one
-    stretch_scale = 1.0 + activity * (config.stretch_ratio - 1.0)
-    if config.legacy_stiffness:
-        # the original: passive bending modulus μ (not k_b), term 16× Eq. 4, and λ on both
-        legacy_factor = 16.0 * config.material.shear_modulus / config.material.bending_modulus
-        bending_scale = bending_scale * legacy_factor
-        stretch_scale = 1.0 + lam_minus_one
-    # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
-    # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap;
-    # a grid of equal values otherwise (the same products as simulate()'s scalar, bit for bit)
-    c_ref_grid = c_ref * node_share if np.any(gamma_share != 1.0) else np.full(h0.shape, c_ref)
+    grid = solver_grid(reference.lmax, config)
+    probe = ShellEnergy(reference.coeffs, config.material, grid=grid)
+    # the same function simulate() uses, so the file holds exactly what the solver used
+    fields = step_fields(probe, activity, events, config)
+    activity, layers, h0 = fields.activity, fields.layers, fields.reference_mean_curvature
+    c_ref, c_ref_grid = fields.c_ref, fields.c_ref_grid
+    bending_scale, stretch_scale = fields.bending_scale, fields.stretch_scale
+    geometry = probe.reference
     target = volume(reference.coeffs, grid, geometry.orientation, gradient=False)[0]
     return MechanicsProblem(
         reference=reference,
@@ -310,8 +273,8 @@ def build_problem(
         legacy_stiffness=bool(config.legacy_stiffness),
         stiffness_ratio=float(config.stiffness_ratio),
         stretch_ratio=float(config.stretch_ratio),
-        event_gamma_share=gamma_share,
-        event_stiffness_ratio=stiffness,
+        event_gamma_share=fields.event_gamma_share,
+        event_stiffness_ratio=fields.event_stiffness_ratio,
     ).for_steps(config.gamma_steps)
 
 

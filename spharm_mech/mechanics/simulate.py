@@ -49,7 +49,7 @@ from spharm_mech.mechanics.solve import FreeCoefficients, SolverSettings, minimi
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import symmetrize
 from spharm_mech.surface.geometry import surface_geometry
-from spharm_mech.surface.shape import SHShape
+from spharm_mech.surface.shape import SHShape, default_grid
 
 #: Points closer than this (µm) in the undeformed shell never repel each other: about six
 #: cell diameters, less than the walls of any fold that closes (the furrow's mouth is at
@@ -87,6 +87,9 @@ class SimulationConfig:
     contact_distance: float | None = None
     #: γ bisection steps after a self-intersecting step (0: stop at once)
     bisection_steps: int = 3
+    #: quadrature grid nodes per (Lmax + 1) in θ (None: the default, 3); raise it when the
+    #: quadrature check flags a step
+    oversampling: float | None = None
     #: re-check every step on a grid with twice the nodes (∮K dA/4π, volume, energy)
     quadrature_check: bool = True
     #: relative energy difference on the check grid above which a step is flagged
@@ -245,9 +248,11 @@ def simulate(
     log = log or (lambda line: print(line, file=sys.stderr, flush=True))
     reference = symmetrize(shape) if config.mirror else shape
     ref_coeffs = reference.coeffs
-    probe = ShellEnergy(ref_coeffs, config.material)
-    grid = probe.grid
+    grid = solver_grid(reference.lmax, config)
+    probe = ShellEnergy(ref_coeffs, config.material, grid=grid)
     events = list(events) if events is not None else None
+    if np.shape(activity)[-2:] != (grid.n_theta, grid.n_phi) and activity_on is not None:
+        activity = activity_on(grid)  # e.g. a refined grid (config.oversampling)
     fields = step_fields(probe, activity, events, config)
     activity, c_ref, h0 = fields.activity, fields.c_ref, fields.reference_mean_curvature
     weights = probe.reference.area_weights
@@ -464,6 +469,13 @@ def check_step(
     return report
 
 
+def solver_grid(lmax: int, config: SimulationConfig) -> SHGrid:
+    """The quadrature grid of a simulation: the default one unless ``config.oversampling``."""
+    if config.oversampling is None:
+        return default_grid(lmax)
+    return SHGrid(lmax, oversampling=float(config.oversampling))
+
+
 @dataclass
 class StepFields:
     """Per-node fields of a simulation on one grid (see :func:`step_fields`)."""
@@ -475,6 +487,9 @@ class StepFields:
     reference_mean_curvature: NDArray[np.float64]
     bending_scale: NDArray[np.float64]
     stretch_scale: NDArray[np.float64]
+    #: (E,) γ_e / γ_last and λ_e of each event
+    event_gamma_share: NDArray[np.float64]
+    event_stiffness_ratio: NDArray[np.float64]
 
 
 def step_fields(
@@ -540,7 +555,17 @@ def step_fields(
         stretch_scale = 1.0 + lam_minus_one
     # per-event γ: each event's target curvature γ g_e C_ref, averaged where maps overlap
     c_ref_grid = c_ref * gamma_node_share if np.any(gamma_share != 1.0) else np.full_like(h0, c_ref)
-    return StepFields(union, layers, float(c_ref), c_ref_grid, h0, bending_scale, stretch_scale)
+    return StepFields(
+        union,
+        layers,
+        float(c_ref),
+        c_ref_grid,
+        h0,
+        bending_scale,
+        stretch_scale,
+        gamma_share,
+        stiffness,
+    )
 
 
 class QuadratureCheck:

@@ -45,7 +45,12 @@ from spharm_mech.errors import InputError
 from spharm_mech.io.shp3 import _atomic_write, read_shp3, write_shp3
 from spharm_mech.mechanics.config import load_simulation_config
 from spharm_mech.mechanics.problem import build_problem
-from spharm_mech.mechanics.simulate import ConstraintViolation, simulate, write_step
+from spharm_mech.mechanics.simulate import (
+    ConstraintViolation,
+    simulate,
+    solver_grid,
+    write_step,
+)
 
 PathLike = str | os.PathLike
 
@@ -62,7 +67,7 @@ def simulate_shape(
     config, events = load_simulation_config(config_path)
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
-    grid = shape.grid()
+    grid = solver_grid(shape.lmax, config)
     maps = {event.field_name: activity_map(shape, event, grid=grid) for event in events}
     # one map per event: the mechanics combines them with each event's own γ and λ
     layers = np.stack([r.values_grid for r in maps.values()])

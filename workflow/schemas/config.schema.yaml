@@ -204,6 +204,7 @@ properties:
       self_contact: {type: boolean, default: true}
       contact_distance: {type: [number, "null"], exclusiveMinimum: 0, default: null}
       bisection_steps: {type: integer, minimum: 0, default: 3}
+      oversampling: {type: [number, "null"], minimum: 1, default: null}
       quadrature_check: {type: boolean, default: true}
       quadrature_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
       gauss_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-6}
