@@ -54,6 +54,35 @@ def write_mesh(
     return path
 
 
+def read_ply(path: str | os.PathLike):
+    """Parse a PLY file with meshio's pure-Python reader, or raise a one-line InputError.
+
+    Used to check a PLY before open3d reads it: open3d's legacy reader crashes the
+    process (segmentation fault) on some malformed ASCII bodies, and meshio's
+    ``meshio.read`` loops forever on a header without ``end_header`` and calls
+    ``sys.exit`` on other errors, so the header is checked here first and meshio's PLY
+    reader is called directly.
+
+    Returns
+    -------
+    meshio.Mesh
+    """
+    from meshio import ply
+
+    from spharm_mech.errors import InputError
+
+    path = Path(path)
+    with open(path, "rb") as fh:
+        head = fh.read(65536)
+    if not head.startswith(b"ply") or b"end_header" not in head:
+        raise InputError(f"{path}: not a PLY file (no 'ply' magic or no end_header)")
+    try:
+        return ply.read(str(path))
+    except Exception as exc:  # meshio's PLY reader raises many types for a malformed file
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{path}: malformed PLY ({msg})") from None
+
+
 def read_mesh_fields(path: str | os.PathLike, n_vertices: int) -> dict[str, NDArray[np.float64]]:
     """Per-vertex scalar properties of a PLY mesh (``x, y, z``, normals, colours excluded).
 
@@ -75,17 +104,7 @@ def read_mesh_fields(path: str | os.PathLike, n_vertices: int) -> dict[str, NDAr
     path = Path(path)
     if path.suffix.lower() != ".ply":
         return {}
-    from meshio import ply  # its reader directly: meshio.read() calls sys.exit on a bad file
-
-    with open(path, "rb") as fh:
-        head = fh.read(65536)
-    # meshio loops forever on a header without end_header: check the header first
-    if not head.startswith(b"ply") or b"end_header" not in head:
-        raise InputError(f"{path}: not a PLY file (no 'ply' magic or no end_header)")
-    try:
-        mesh = ply.read(str(path))
-    except Exception as exc:  # meshio's PLY reader raises many types for a malformed file
-        raise InputError(f"{path}: cannot read PLY vertex properties ({exc})") from None
+    mesh = read_ply(path)
     skip = {"nx", "ny", "nz", "red", "green", "blue", "alpha", "s", "t", "u", "v"}
     out: dict[str, NDArray[np.float64]] = {}
     for name, values in mesh.point_data.items():

@@ -340,6 +340,9 @@ def read_ply_points(path: PathLike, *, min_points: int = 100) -> PointCloud:
     import open3d as o3d  # heavy import, only when needed
 
     p = _check_file(path)
+    from spharm_mech.io.mesh import read_ply
+
+    read_ply(p)  # a malformed PLY can crash open3d's reader: refuse it first
     pcd = o3d.t.io.read_point_cloud(str(p))
     if "positions" not in pcd.point:
         raise InputError(f"{p}: no vertices could be read from the PLY file")

@@ -95,12 +95,18 @@ def load_mesh(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{p}: file not found")
+    if p.suffix.lower() == ".ply":
+        from spharm_mech.io.mesh import read_ply
+
+        read_ply(p)  # a malformed PLY can crash open3d's reader: refuse it first
     mesh = o3d.io.read_triangle_mesh(str(p))
     verts, faces = from_open3d(mesh)
     if len(faces) == 0:
         raise InputError(f"{p}: no triangles could be read")
     if not np.isfinite(verts).all():
         raise InputError(f"{p}: mesh has NaN/inf vertex coordinates")
+    if faces.min() < 0 or faces.max() >= len(verts):
+        raise InputError(f"{p}: a face refers to a vertex index outside 0..{len(verts) - 1}")
     return verts, faces
 
 

@@ -240,6 +240,9 @@ def _inspect_points(path: Path) -> dict:
     if path.suffix.lower() == ".ply":
         import open3d as o3d
 
+        from spharm_mech.io.mesh import read_ply
+
+        read_ply(path)  # a malformed PLY can crash open3d's reader: refuse it first
         pcd = o3d.t.io.read_point_cloud(str(path))
         if "positions" not in pcd.point:
             raise InputError(f"{path}: no vertices could be read from the PLY file")
