@@ -243,3 +243,79 @@ def test_two_patches_pushed_together_rest_at_the_contact_distance_without_crossi
         o3d.utility.Vector3dVector(pts), o3d.utility.Vector3iVector(faces.astype(np.int32))
     )
     assert not mesh.is_self_intersecting()
+
+
+def _smooth_cap(grid: SHGrid) -> np.ndarray:
+    """A smooth activity cap around the −z pole, (1 layer, nθ, nφ)."""
+    theta, _ = grid.mesh()
+    return (0.5 * (1.0 - np.cos(theta)) ** 4)[None]
+
+
+def test_quadrature_check_passes_a_resolved_step_and_flags_an_unresolved_one():
+    """∮K dA/4π is 1 (Gauss–Bonnet) and a smooth problem agrees on the finer grid; a coarse
+    grid under a sharp activity edge does not, and the step is flagged with advice."""
+    from spharm_mech.mechanics.simulate import (
+        QuadratureCheck,
+        SimulationConfig,
+        StepReport,
+        step_fields,
+    )
+    from spharm_mech.surface.shape import SHShape
+
+    lmax = 6
+    coeffs = np.zeros(((lmax + 1) ** 2, 3))
+    coeffs[:4] = _ellipsoid(60.0, 40.0, 35.0)
+    reference = SHShape(coeffs)
+    config = SimulationConfig(mirror=False, gamma_steps=(2.0,))
+    deformed = coeffs.copy()
+    deformed[4:] += np.random.default_rng(11).normal(scale=0.5, size=deformed[4:].shape)
+
+    def check(oversampling, activity_on, tolerance=1e-4):
+        config.quadrature_tolerance = tolerance
+        grid = SHGrid(lmax, oversampling=oversampling)
+        probe = ShellEnergy(coeffs, config.material, grid=grid)
+        fields = step_fields(probe, activity_on(grid), None, config)
+        from spharm_mech.mechanics.simulate import preferred_curvature
+
+        energy = ShellEnergy(
+            coeffs,
+            config.material,
+            preferred_curvature=preferred_curvature(
+                fields.reference_mean_curvature, fields.activity, 2.0, fields.c_ref_grid, "paper"
+            ),
+            bending_scale=fields.bending_scale,
+            stretch_scale=fields.stretch_scale,
+            grid=grid,
+        )
+        terms = energy(deformed, gradient=False)
+        report = StepReport(
+            gamma=2.0,
+            energy={"total": terms.total, "strain": terms.strain, "bending": terms.bending},
+            volume_error=0.0,
+            max_membrane_penetration=0.0,
+            self_intersecting=False,
+            evaluations=0,
+            termination="",
+            converged=True,
+            wall_time=0.0,
+            coeffs=deformed,
+        )
+        lines = []
+        out = QuadratureCheck(probe, reference, activity_on, None, config, fields)(
+            report, energy, lines.append
+        )
+        return out, lines
+
+    resolved, _ = check(24.0, _smooth_cap)
+    assert resolved["ok"], resolved
+    assert abs(resolved["gauss_total"] - 1.0) < 1e-10
+    assert resolved["energy_relative_difference"] < 1e-6
+
+    def sharp_cap(grid):
+        theta, _ = grid.mesh()
+        return (theta > 2.2).astype(float)[None]
+
+    flagged, lines = check(8.0, sharp_cap, tolerance=1e-6)
+    assert not flagged["ok"]
+    assert flagged["energy_relative_difference"] > 1e-6
+    assert "oversampling" in flagged["warning"] and "WARNING" in lines[0]
