@@ -74,8 +74,9 @@ def test_bdtnp_surface_passes_through_nuclei(bdtnp):
 
 def test_bdtnp_area_and_volume_match_the_paper(bdtnp):
     m = bdtnp[1].shape.measure()
-    assert m["area"] == pytest.approx(PAPER_AREA_UM2, rel=0.03)
-    assert m["volume"] == pytest.approx(PAPER_VOLUME_UM3, rel=0.03)
+    # reached: area +0.90 %, volume +0.61 % (L = 36); allowed 1.5 % (the paper gives 4 digits)
+    assert m["area"] == pytest.approx(PAPER_AREA_UM2, rel=0.015)
+    assert m["volume"] == pytest.approx(PAPER_VOLUME_UM3, rel=0.015)
     assert m["total_gaussian_curvature"] == pytest.approx(1.0, abs=1e-6)  # a sphere
 
 

@@ -193,8 +193,9 @@ def test_vesicle_prolate_minimum(reduced_volume, expected):
     m = SHShape(result.coeffs).measure()
     assert result.converged, result.termination
     assert m["reduced_volume"] == pytest.approx(m0["reduced_volume"], rel=1e-8)
-    # (κ/2)∮(2H)² dA / 8πκ = ∮H² dA / 4π
-    assert m["willmore"] == pytest.approx(expected, rel=5e-3)
+    # (κ/2)∮(2H)² dA / 8πκ = ∮H² dA / 4π. Reached: 6.3e-4 (v = 0.9) and 6.7e-4 (v = 0.8)
+    # below the reference, the same at L = 14 (1.18889 vs 1.1896): a 2x margin on that
+    assert m["willmore"] == pytest.approx(expected, rel=1.5e-3)
     assert m["willmore"] < m0["willmore"]
 
 

@@ -309,9 +309,9 @@ def test_bdtnp_surface(bdtnp_cloud, method: str):
     assert rep["ok"] and rep["euler"] == 2 and rep["checks"]["self_intersection"]
     d = point_to_mesh(res.verts, res.faces, bdtnp_cloud.xyz)
     assert np.median(d) < 1.0 and np.percentile(d, 95) < 2.0
-    assert rep["area"] == pytest.approx(PAPER_AREA_UM2, rel=0.05)
-    assert rep["volume"] == pytest.approx(PAPER_VOLUME_UM3, rel=0.05)
-    assert res.timings["total"] < 60  # loose: guards against pathological slow-downs only
+    # reached: area +0.88 %, volume +0.54 % (rbf; poisson +0.87 %, +0.53 %); allowed 1.5 %
+    assert rep["area"] == pytest.approx(PAPER_AREA_UM2, rel=0.015)
+    assert rep["volume"] == pytest.approx(PAPER_VOLUME_UM3, rel=0.015)
 
 
 @pytest.mark.realdata

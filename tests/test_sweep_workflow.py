@@ -207,11 +207,12 @@ def test_a_killed_sweep_resumes_and_keeps_finished_points(sweep_run, tmp_path):
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
         t0 = time.monotonic()
-        while not any((points / pid / "run" / "simulation.yaml").exists() for pid in removed):
+        # reference.shp3 is written just before the solver starts (seconds of work follow):
+        # the point is certainly mid-run then, with no guessed sleep
+        while not any((points / pid / "run" / "reference.shp3").exists() for pid in removed):
             assert proc.poll() is None, "snakemake ended before a point started"
             assert time.monotonic() - t0 < 120, "no sweep point started"
-            time.sleep(0.05)
-        time.sleep(0.3)
+            time.sleep(0.05)  # polling interval
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=60)
     finally:

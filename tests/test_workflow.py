@@ -337,8 +337,20 @@ def test_symmetry_study_has_the_replicates_per_outline(run):
     assert replicates.groupby("outline").size().to_dict() == dict.fromkeys(outlines, 2)
     assert replicates["seed"].nunique() == len(replicates)  # each replicate its own seed
     ok = replicates[~replicates["failed"].astype(bool)]
+    by_outline = summary.set_index("outline")
+    n_ok = ok.groupby("outline").size().reindex(by_outline.index, fill_value=0)
+    # every outline simulated (counts over no replicate would check nothing), and each
+    # count lies in [0, replicates simulated]
+    assert (n_ok >= 1).all() and (n_ok == by_outline["n_replicates"]).all()
+    assert by_outline["posterior_dorsal"].between(0, n_ok).all()
+    # the read-out is the sign of the posterior cap's mean v_z, replicate by replicate
+    assert ((ok["posterior_direction"] == "dorsal") == (ok["posterior_vz"] > 0)).all()
+    np.testing.assert_allclose(
+        by_outline["mean_posterior_vz"],
+        ok.groupby("outline")["posterior_vz"].mean().reindex(by_outline.index),
+        rtol=1e-12,
+    )
     counts = ok.groupby("outline")["posterior_direction"].apply(lambda s: (s == "dorsal").sum())
-    assert (summary.set_index("outline")["posterior_dorsal"] >= 0).all()
     assert counts.reindex(summary["outline"]).fillna(0).to_numpy().tolist() == (
         summary["posterior_dorsal"].tolist()
     )

@@ -106,17 +106,22 @@ def test_two_runs_from_scratch_give_identical_results(reference_run, tmp_path):
 
 
 def _wait_for_simulate(work: Path, proc: subprocess.Popen, timeout: float = 150.0) -> str:
-    """Poll until a simulate job is running in its shadow folder; return its scenario."""
+    """Poll until a simulate job is solving in its shadow folder; return its scenario.
+
+    ``reference.shp3`` is the last file the stage writes before the solver starts (then it
+    builds the membrane and optimises for seconds), and ``summary.json`` the last of the
+    job: between the two the job is certainly mid-run, with no guessed sleep.
+    """
     shadow = work / ".snakemake" / "shadow"
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         if proc.poll() is not None:
             pytest.fail(f"snakemake ended (rc {proc.returncode}) before simulate started")
-        # simulate.py writes simulation.yaml first, then optimises for a few seconds
-        started = list(shadow.glob("*/results/*/*/simulation.yaml")) if shadow.is_dir() else []
-        if started:
-            return started[0].parent.name
-        time.sleep(0.05)
+        solving = list(shadow.glob("*/results/*/*/reference.shp3")) if shadow.is_dir() else []
+        if solving:
+            assert not (solving[0].parent / "summary.json").exists(), "simulate already done"
+            return solving[0].parent.name
+        time.sleep(0.05)  # polling interval, not a wait for an event
     pytest.fail("no simulate job started")
 
 
@@ -128,7 +133,6 @@ def test_interrupted_simulate_resumes_to_identical_results(reference_run, tmp_pa
     )
     try:
         scenario = _wait_for_simulate(work, proc)
-        time.sleep(0.3)  # well inside the optimisation (seconds long)
         os.killpg(proc.pid, signal.SIGTERM)  # snakemake and its job, as a terminal would
         proc.wait(timeout=60)
     finally:
