@@ -430,6 +430,19 @@ def test_compare_tracks_with_a_single_usable_track_writes_its_figures(
     assert (out / "flow.png").stat().st_size > 0
 
 
+def test_compare_tracks_with_too_few_tracks_and_no_transform_asks_for_one(
+    tmp_path, capsys, small_embryo
+):
+    """Registration by shape alone from a handful of points (3 tracks, 6 points): one line."""
+    shape, _ = small_embryo
+    tracks = _tracks(tmp_path / "t.csv", shape)
+    out = tmp_path / "cmp"
+    argv = ["compare-tracks", shape, shape, tracks, "-o", out, "--t0", "0", "--t1", "5"]
+    rc, _, err = run([*argv, "--n-boot", "5"], capsys)
+    assert_one_line_error(rc, err, "observed points to register by shape", "--transform")
+    assert not out.exists()
+
+
 def test_flow_figure_of_one_point(tmp_path):
     from spharm_mech.analysis.plots import figure_flow
 

@@ -266,6 +266,13 @@ def register_observations(
         dist = tree.query(tr.apply(points))[0]
         return tr, {"registration": "given+icp", "median_residual_um": float(np.median(dist))}
     check_units(points, mesh, where, log=log)
+    if len(points) < 10:
+        # a rigid pose from a handful of points is meaningless (and fewer than 3 cannot
+        # fix one at all): ask for the transform instead of guessing
+        raise InputError(
+            f"{where}: only {len(points)} observed points to register by shape; give the "
+            "transform of the points into the outline's frame (--transform)"
+        )
     tr, dist = rigid_register(points, mesh.verts)
     info = {"registration": "rigid_register", "median_residual_um": float(np.median(dist))}
     _warn(
