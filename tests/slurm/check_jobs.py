@@ -21,6 +21,7 @@ EXPECTED = {
     "reconstruct_shape": ("2", "3000M", "00:30:00"),
     "export_step": ("1", "1500M", "00:05:00"),
     "synthetic_embryo": ("1", "1000M", "00:10:00"),
+    "sweep_point": ("1", "4000M", "04:00:00"),  # config/sweep_test.yaml's four points
 }
 
 
