@@ -590,7 +590,7 @@ def read_tracks(
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such tracks file")
-    mapping = parse_columns(columns) if not isinstance(columns, dict) else columns
+    mapping = parse_columns(columns)
     scale3 = parse_scale(scale)
     tscale = parse_time_scale(time_scale)
     extra: dict = {}
