@@ -319,3 +319,41 @@ def test_quadrature_check_passes_a_resolved_step_and_flags_an_unresolved_one():
     assert not flagged["ok"]
     assert flagged["energy_relative_difference"] > 1e-6
     assert "oversampling" in flagged["warning"] and "WARNING" in lines[0]
+
+
+def test_a_fold_that_closes_is_bisected_and_located():
+    """Without self-contact a strong ventral band folds through itself at γ = 100; the run
+    bisects γ back, keeps the clean steps and reports where the shell crossed: on the
+    ventral midline (d-v 0°) in the middle of the band (a-p ~0.5)."""
+    from spharm_mech.mechanics.simulate import ConstraintViolation, SimulationConfig, simulate
+    from spharm_mech.mechanics.solve import SolverSettings
+    from spharm_mech.surface.shape import SHShape
+    from spharm_mech.synthetic.embryo import egg_outline
+
+    shape = SHShape(egg_outline(8))
+    pos = shape.grid().synthesize(shape.coeffs)
+    band = (np.abs(pos[..., 1]) < 25) & (pos[..., 2] < 0) & (np.abs(pos[..., 0]) < 150)
+    config = SimulationConfig(
+        gamma_steps=(20.0, 100.0),
+        legacy_stiffness=True,
+        self_contact=False,
+        bisection_steps=2,
+        membrane_level=4,
+        intersection_level=4,
+        quadrature_check=False,
+        solver=SolverSettings(progress_interval=0),
+    )
+    seen = []
+    with pytest.raises(ConstraintViolation) as stopped:
+        simulate(shape, band.astype(float), config, log=lambda line: None, on_step=seen.append)
+    reports = stopped.value.reports
+    assert reports == seen  # every step, bisection ones included, was handed over
+    assert [r.bisection for r in reports] == [False, False, True, True]
+    assert reports[1].self_intersecting and reports[1].gamma == 100.0
+    fold = stopped.value.fold
+    assert 20.0 <= fold["gamma_clean"] < fold["gamma_violated"] <= 100.0
+    clean = [r for r in reports if r.gamma == fold["gamma_clean"]][0]
+    assert not clean.violations and not clean.self_intersecting
+    where = fold["intersection"] or reports[1].contact["intersection"]
+    assert abs(where["dv_angle_deg"]) < 20.0
+    assert 0.35 < where["ap_fraction"] < 0.65

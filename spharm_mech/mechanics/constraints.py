@@ -57,6 +57,7 @@ class VitellineMembrane:
             outline.coeffs,
             self.gap,
             spacing=spacing,
+            level=level,
             fallback=lambda points: self.signed_distance(points, smooth=True),
         )
 

@@ -301,6 +301,8 @@ def simulate(
             target_volume=target_volume,
             membrane=membrane,
             self_contact=self_contact,
+            membrane_check=lambda c: max_membrane_penetration(c, membrane, config.membrane_level),
+            membrane_tolerance=config.membrane_tolerance,
             settings=config.solver,
             label=f"gamma={gamma:g}",
             log=log,
@@ -311,6 +313,7 @@ def simulate(
         return report
 
     clean_gamma, clean_start = None, start
+    fold = None
     for gamma in config.gamma_steps:
         report = run_step(float(gamma), start, bisection=False)
         reports.append(report)
@@ -332,8 +335,10 @@ def simulate(
                 else:
                     low, clean_start = mid, trial.coeffs
             where = closing.contact.get("intersection") or {}
+            reason = "; ".join(closing.violations)
             log(
-                f"simulate: the fold closes between gamma={low:g} (clean) and gamma={high:g}"
+                f"simulate: the fold closes between gamma={low:g} (clean) and gamma={high:g} "
+                f"({reason})"
                 + (
                     f" at a-p {where['ap_fraction']:.2f} (0 anterior, 1 posterior), d-v "
                     f"{where['dv_angle_deg']:+.0f} deg (0 ventral)"
@@ -342,9 +347,15 @@ def simulate(
                 )
             )
             failures.append(
-                f"gamma={gamma:g}: self-intersecting shell; largest gamma without intersection "
-                f"{low:g}, intersecting at {high:g}"
+                f"gamma={gamma:g}: self-intersecting shell; largest gamma without a violation "
+                f"{low:g}, violated at {high:g} ({reason})"
             )
+            fold = {
+                "gamma_clean": low,
+                "gamma_violated": high,
+                "violations": closing.violations,
+                "intersection": where or None,
+            }
             break
         if report.violations:
             failures.append(f"gamma={gamma:g}: " + "; ".join(report.violations))
@@ -356,6 +367,7 @@ def simulate(
     if failures:
         error = ConstraintViolation(" | ".join(failures))
         error.reports = reports  # what was computed stays available to the caller
+        error.fold = fold  # where the γ bisection found the fold closing (or None)
         raise error
     return reports
 

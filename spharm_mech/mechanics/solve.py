@@ -213,6 +213,8 @@ def minimise(
     target_volume: float,
     membrane: VitellineMembrane | None = None,
     self_contact: SelfContact | None = None,
+    membrane_check: Callable[[NDArray[np.float64]], float] | None = None,
+    membrane_tolerance: float = 0.01,
     target_area: float | None = None,
     settings: SolverSettings | None = None,
     label: str = "",
@@ -233,6 +235,11 @@ def minimise(
         Repulsion between parts of the shell brought together by a fold; its weight is
         raised like the membrane's until no pair has crossed (gap ≥ half the contact
         distance).
+    membrane_check : callable, optional
+        ``membrane_check(coeffs) -> penetration (µm)`` on a fine triangulation; when the
+        grid points are inside but the surface between them is more than
+        ``membrane_tolerance`` outside (coarse grids), the points are kept farther inside.
+    membrane_tolerance : float
     target_area : float, optional
         Also keep the area (vesicle problems).
     settings : SolverSettings
@@ -396,7 +403,16 @@ def minimise(
     state["x"] = x.copy()
     attempts: list[str] = []
     code = 1
-    membrane_ok = contact_ok = True
+
+    def _at_volume(coeffs):
+        if by_scaling:
+            coeffs = coeffs.copy()
+            coeffs[1:] *= np.cbrt(target_volume / volume(coeffs, grid, orientation, False)[0])
+        return coeffs
+
+    membrane_ok = contact_ok = between_ok = True
+    penetration = 0.0
+    inside = MEMBRANE_MARGIN  # how far inside every grid point must be (µm)
     for level in range(PENALTY_LEVELS if contact is not None else 1):
         if level:
             state["best"], state["best_x"], state["f_trace"] = np.inf, None, []
@@ -404,7 +420,16 @@ def minimise(
                 contact.membrane_weight *= PENALTY_GROWTH
                 log(
                     f"{label} membrane: a grid point {state['max_distance']:+.3f} um from the "
-                    f"membrane (allowed {-MEMBRANE_MARGIN:+.3f}); penalty x{PENALTY_GROWTH:g}"
+                    f"membrane (allowed {-inside:+.3f}); penalty x{PENALTY_GROWTH:g}"
+                )
+            if not between_ok:
+                # the grid points are inside but the surface between them bulges out (a coarse
+                # grid): keep the points farther inside
+                inside += penetration
+                contact.margin = 2.0 * inside
+                log(
+                    f"{label} membrane: the surface between grid points is {penetration:.3f} um "
+                    f"outside; grid points kept {inside:.3f} um inside"
                 )
             if not contact_ok:
                 self_contact.weight *= PENALTY_GROWTH
@@ -418,11 +443,15 @@ def minimise(
         if contact is None or code not in (1, 3, 4):
             break
         objective(x / scale, np.empty(0))  # the penetration and gaps at the accepted point
-        membrane_ok = membrane is None or state["max_distance"] <= -MEMBRANE_MARGIN
+        membrane_ok = membrane is None or state["max_distance"] <= -inside
         contact_ok = self_contact is None or (
             self_contact.n_pairs == 0 or self_contact.min_gap >= 0.5 * self_contact.contact_distance
         )
-        if membrane_ok and contact_ok:
+        between_ok = True
+        if membrane_ok and membrane_check is not None:
+            penetration = membrane_check(_at_volume(free.full(x)))
+            between_ok = penetration <= membrane_tolerance
+        if membrane_ok and contact_ok and between_ok:
             break
         if not _budget_left(state, settings, t0):
             code = 6
@@ -431,6 +460,8 @@ def minimise(
         problems = []
         if not membrane_ok:
             problems.append(f"membrane penetration {state['max_distance']:+.3f} um")
+        if not between_ok:
+            problems.append(f"membrane penetration between grid points {penetration:.3f} um")
         if not contact_ok:
             problems.append(f"self-contact gap {self_contact.min_gap:+.3f} um")
         attempts.append(f"{' and '.join(problems)} after {PENALTY_LEVELS} penalty levels")

@@ -110,7 +110,7 @@ def simulate_shape(
         total = report.energy["total"]
         rebuilt.append(abs(again - total) / max(abs(total), 1e-300))
 
-    status, error = "ok", None
+    status, error, fold = "ok", None, None
     try:
         simulate(
             shape,
@@ -130,7 +130,7 @@ def simulate_shape(
             ),
         )
     except ConstraintViolation as exc:
-        status, error = "failed", str(exc)
+        status, error, fold = "failed", str(exc), getattr(exc, "fold", None)
     problem.for_steps([step["gamma"] for step in steps]).save(out / "solver_grid.npz")
     summary = {
         "status": status,
@@ -140,6 +140,9 @@ def simulate_shape(
         "mirror": bool(config.mirror),
         "events": [e.to_dict() for e in events],
         "steps": steps,
+        # after a self-intersecting step: the largest γ without a violation, the first
+        # violated one and where the shell crossed itself (a-p fraction, d-v angle)
+        "fold": fold,
         # largest relative difference between each step's energy and the one rebuilt from
         # reference.shp3 + solver_grid.npz (rounding: ~1e-15)
         "solver_grid_energy_mismatch": max(rebuilt, default=0.0),
