@@ -21,7 +21,8 @@ events. A single event without its own γ, λ is exactly the one-map model.
 Outside the map C0 = H0 (plasticity of the passive tissue). The bending
 stiffness is ``k_b (1 + a (λ − 1))`` with λ the stiffness ratio; the in-plane
 moduli are scaled by ``1 + a (λ_s − 1)`` (λ_s = 1 by default). Passive tissue
-uses the shell's own k_b — not μ as the original did (DESIGN §6).
+uses the shell's own k_b — not μ as the original did (docs/architecture.md,
+"Defects of the original").
 
 ``legacy_stiffness=True`` reproduces the original code's stiffness handling
 for comparison (clearly not the corrected model): bending modulus μ instead of

@@ -1,7 +1,8 @@
 """Constrained energy minimisation with NLopt.
 
 Default: ``LD_LBFGS`` with the analytic gradient and per-degree preconditioning. With
-~2,000–4,000 free coefficients a dense-QP method (LD_SLSQP) does not scale (DESIGN §8);
+~2,000–4,000 free coefficients a dense-QP method (LD_SLSQP) does not scale
+(docs/architecture.md, "Solver");
 limited-memory quasi-Newton does. The constraints:
 
 * enclosed volume: exact by construction, every iterate is scaled about c₀₀ to the target
