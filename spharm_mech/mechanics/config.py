@@ -101,6 +101,7 @@ _SOLVER_RULES: dict[str, tuple[str, float]] = {
     "max_time": ("gt", 0.0),
     "progress_interval": ("ge", 0.0),
     "restarts": ("int", 0),
+    "memory": ("int", 1),
 }
 #: NLopt local methods the solver supports (SolverSettings.algorithm).
 ALGORITHMS = ("LD_LBFGS", "LD_MMA", "LD_CCSAQ", "LN_SBPLX")

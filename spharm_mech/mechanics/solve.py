@@ -156,6 +156,8 @@ class SolverSettings:
         is an augmented-Lagrangian equality.
     restarts : int
         How often to restart after an NLopt failure or roundoff stop.
+    memory : int
+        L-BFGS correction pairs kept (NLopt's vector storage).
     precondition : bool
         Rescale the free coefficients degree by degree with the energy's curvature
         along each degree (gradient methods only): bending stiffness grows like L⁴,
@@ -172,6 +174,8 @@ class SolverSettings:
     precondition: bool = True
     restarts: int = 2
     volume_by_scaling: bool = True
+    #: L-BFGS correction pairs kept (NLopt's vector storage)
+    memory: int = 20
 
 
 @dataclass
@@ -378,13 +382,13 @@ def minimise(
         local.set_ftol_rel(settings.ftol_rel)
         local.set_xtol_rel(settings.xtol_rel)
         if settings.algorithm == "LD_LBFGS":
-            local.set_vector_storage(20)
+            local.set_vector_storage(settings.memory)
         outer = nlopt.opt(nlopt.LN_AUGLAG if derivative_free else nlopt.LD_AUGLAG, n)
         outer.set_local_optimizer(local)
     else:  # the volume is exact by scaling and the membrane is a penalty: no constraints left
         outer = nlopt.opt(algorithm, n)
         if settings.algorithm == "LD_LBFGS":
-            outer.set_vector_storage(20)
+            outer.set_vector_storage(settings.memory)
     outer.set_min_objective(objective)
     y_start = free.free(start) / scale
     outer.set_lower_bounds(y_start - COEFFICIENT_BOUND / scale)

@@ -214,6 +214,7 @@ properties:
         default: {}
         properties:
           algorithm: {type: string, enum: [LD_LBFGS, LD_MMA, LD_CCSAQ, LN_SBPLX], default: LD_LBFGS}
+          memory: {type: integer, minimum: 1, default: 20}
           ftol_rel: {type: number, exclusiveMinimum: 0, default: 1.0e-10}
           xtol_rel: {type: number, exclusiveMinimum: 0, default: 1.0e-9}
           volume_tolerance: {type: number, exclusiveMinimum: 0, default: 1.0e-8}
