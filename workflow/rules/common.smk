@@ -84,7 +84,11 @@ def plot_fields(sample):
     sna__6, as plot_shape reads them); derived quantities always."""
     genes = wc.sample_genes(SAMPLES[sample]) or []
     derived = ("mean_curvature", "gaussian_curvature", "x", "y", "z")
-    return [f for f in config["plot"]["fields"] if f in derived or wc.gene_available(f, genes)]
+    return [
+        f
+        for f in config["plot"]["fields"]
+        if f in derived or wc.gene_available(f, genes)
+    ]
 
 
 def reconstruct_input(wildcards):
