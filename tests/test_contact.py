@@ -357,3 +357,29 @@ def test_a_fold_that_closes_is_bisected_and_located():
     where = fold["intersection"] or reports[1].contact["intersection"]
     assert abs(where["dv_angle_deg"]) < 20.0
     assert 0.35 < where["ap_fraction"] < 0.65
+
+
+def test_facing_pairs_equal_a_brute_force_search():
+    """The compiled hash-grid broad phase finds exactly the pairs of the O(N²) definition."""
+    from spharm_mech.mechanics._pairs import facing_pairs
+
+    rng = np.random.default_rng(12)
+    n = 600
+    points = rng.uniform(0.0, 30.0, size=(n, 3))
+    normal = rng.normal(size=(n, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    reference = rng.uniform(0.0, 200.0, size=(n, 3))
+    radius, exclusion = 4.0, 40.0
+    queries = np.flatnonzero(rng.random(n) < 0.5)
+    found = {tuple(p) for p in facing_pairs(points, normal, reference, queries, radius, exclusion)}
+    d2 = np.sum((points[:, None] - points[None]) ** 2, axis=-1)
+    s2 = np.sum((normal[:, None] + normal[None]) ** 2, axis=-1)
+    e2 = np.sum((reference[:, None] - reference[None]) ** 2, axis=-1)
+    ok = (d2 + radius**2 * s2 < 2 * radius**2) & (e2 > exclusion**2)
+    is_query = np.zeros(n, dtype=bool)
+    is_query[queries] = True
+    ok &= is_query[:, None] | is_query[None, :]
+    i, j = np.nonzero(np.triu(ok, 1))
+    expected = set(zip(i.tolist(), j.tolist(), strict=True))
+    assert len(expected) > 50
+    assert found == expected

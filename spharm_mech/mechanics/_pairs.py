@@ -27,7 +27,6 @@ def _facing_pairs(
     dims,
     radius,
     exclusion,
-    fill,
     out,
 ):  # pragma: no cover - compiled
     reach2 = 2.0 * radius * radius
@@ -63,7 +62,7 @@ def _facing_pairs(
                         ez = reference[i, 2] - reference[j, 2]
                         if ex * ex + ey * ey + ez * ez <= excl2:
                             continue
-                        if fill:
+                        if count < out.shape[0]:
                             out[count, 0] = min(i, j)
                             out[count, 1] = max(i, j)
                         count += 1
@@ -114,7 +113,11 @@ def facing_pairs(
         float(radius),
         float(exclusion),
     )
-    n = _facing_pairs(*args, False, np.empty((0, 2), dtype=np.int64))
-    out = np.empty((n, 2), dtype=np.int64)
-    _facing_pairs(*args, True, out)
+    # one pass into a buffer that holds the usual count; a second only if it overflows
+    out = np.empty((8 * len(queries) + 64, 2), dtype=np.int64)
+    n = _facing_pairs(*args, out)
+    if n > len(out):
+        out = np.empty((n, 2), dtype=np.int64)
+        _facing_pairs(*args, out)
+    out = out[:n]
     return np.unique(out, axis=0) if n else out
