@@ -262,11 +262,22 @@ def show_figure(
     ``subcategory`` None: the category has only one (the report skips it); ``label``: the
     row's label value(s), e.g. ``"displacement"`` or ``["angular map", "sna"]``.
     """
-    browser.click(*browser.wait_for(_menu_item(category)))
+    steps = [_menu_item(category)]
     if subcategory is not None:
-        browser.click(*browser.wait_for(_menu_item(subcategory)))
-    browser.click(*browser.wait_for(_eye_button([label] if isinstance(label, str) else label)))
-    browser.wait_for(_FIGURE)
+        steps.append(_menu_item(subcategory))
+    steps.append(_eye_button([label] if isinstance(label, str) else label))
+    steps.append(_FIGURE)
+    # click each menu entry; if the next one does not appear (a click that landed while
+    # the page was still laying out, seen on a loaded machine), click the entry again
+    for current, following in zip(steps[:-1], steps[1:], strict=True):
+        for attempt in range(4):
+            browser.click(*browser.wait_for(current, timeout=60.0))
+            try:
+                browser.wait_for(following, timeout=15.0 if attempt < 3 else 60.0)
+                break
+            except TimeoutError:
+                if attempt == 3:
+                    raise
     time.sleep(0.2)  # let the frame with the image be painted
     return browser.evaluate(_FIGURE)
 
