@@ -95,11 +95,6 @@ class VitellineMembrane:
         return distance, normal
 
 
-def self_intersects(verts: NDArray[np.float64], faces: NDArray[np.int64]) -> bool:
-    """Exact triangle–triangle self-intersection test of a closed mesh (open3d)."""
-    return len(self_intersecting_triangles(verts, faces)) > 0
-
-
 def self_intersecting_triangles(
     verts: NDArray[np.float64], faces: NDArray[np.int64]
 ) -> NDArray[np.int64]:

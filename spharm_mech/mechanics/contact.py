@@ -420,17 +420,25 @@ class SelfContact:
         (:func:`~spharm_mech.mechanics._pairs.facing_pairs`): neighbours on one smooth
         sheet have nearly equal normals and are rejected before anything is stored.
         """
-        moved = np.linalg.norm(points - self.reference, axis=1)
-        movers = np.flatnonzero(moved >= 0.5 * (self.exclusion - self.radius))
+        movers = self.movers(points)
         if movers.size == 0:
             return np.empty((0, 2), dtype=np.int64)
         return facing_pairs(points, normal, self.reference, movers, self.radius, self.exclusion)
+
+    def movers(self, points: NDArray[np.float64]) -> NDArray[np.int64]:
+        """Indices of ``points`` (N, 3) that moved far enough to be in a qualifying pair."""
+        moved = np.sum((points - self.reference) ** 2, axis=1)
+        return np.flatnonzero(moved >= (0.5 * (self.exclusion - self.radius)) ** 2)
 
     def __call__(self, d: NDArray[np.float64], gradient: bool) -> tuple[float, NDArray | None]:
         """Penalty and its grid gradients ∂P/∂(S, S_θ, S_φ) (3, 3, nθ, nφ) or None."""
         grid_shape = d.shape[2:]
         sample = self.sample
         points = d[0].reshape(3, -1).T[sample]
+        self.n_pairs, self.last_points, self.min_gap = 0, points, np.inf
+        self.last_pairs = np.empty((0, 2), dtype=np.int64)
+        if self.movers(points).size == 0:  # nothing folded: skip the normals too
+            return 0.0, None
         s_t = d[1].reshape(3, -1).T[sample]
         s_p = d[2].reshape(3, -1).T[sample]
         a = np.cross(s_t, s_p) * self.orientation
