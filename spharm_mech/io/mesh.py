@@ -122,12 +122,36 @@ def read_mesh_fields(path: str | os.PathLike, n_vertices: int) -> dict[str, NDAr
     return out
 
 
-def export_shape(shape: SHShape, path: str | os.PathLike, *, level: int = 5) -> Path:
+def export_shape(
+    shape: SHShape,
+    path: str | os.PathLike,
+    *,
+    level: int = 5,
+    reference: SHShape | None = None,
+) -> Path:
     """Triangulate a shape and write it with curvature and every field per vertex.
 
     Per-vertex data: each scalar field of the shape, ``mean_curvature`` (1/µm,
     +1/R on a sphere), ``gaussian_curvature`` (1/µm²), ``normal`` (outward
-    3-vector), ``theta`` and ``phi`` (parameter angles, radians).
+    3-vector), ``theta`` and ``phi`` (parameter angles, radians). With
+    ``reference`` (the undeformed shape of the same material parameterisation)
+    also the displacement at each material point (fixed θ, φ): ``displacement``
+    (µm, 3-vector), ``displacement_magnitude`` (µm) and ``displacement_normal``
+    (µm along the undeformed outward normal; negative = inward).
+
+    Parameters
+    ----------
+    shape : SHShape
+    path : path-like
+        ``.vtk``, ``.vtu``, ``.ply`` or ``.obj`` (see :func:`write_mesh`).
+    level : int
+        Icosphere level of the triangulation (5 → 20,480 triangles).
+    reference : SHShape, optional
+        Truncated or zero-padded to ``shape``'s Lmax.
+
+    Returns
+    -------
+    Path
     """
     tri = shape.triangulate(level)
     local = shape.local_geometry_at(tri.theta, tri.phi)
@@ -136,4 +160,12 @@ def export_shape(shape: SHShape, path: str | os.PathLike, *, level: int = 5) -> 
         point_data[key] = local[key]
     point_data["theta"] = tri.theta
     point_data["phi"] = tri.phi
+    if reference is not None:
+        if reference.lmax != shape.lmax:
+            reference = reference.truncate(shape.lmax)
+        d = tri.verts - reference.positions(tri.theta, tri.phi)
+        n0 = reference.local_geometry_at(tri.theta, tri.phi)["normal"]
+        point_data["displacement"] = d
+        point_data["displacement_magnitude"] = np.linalg.norm(d, axis=1)
+        point_data["displacement_normal"] = np.einsum("ij,ij->i", d, n0)
     return write_mesh(path, tri.verts, tri.faces, point_data)
