@@ -18,10 +18,11 @@ from spharm_mech.fit.convergence import convergence_study, plot_convergence
 from spharm_mech.fit.design import design_matrix, order_major_permutation
 from spharm_mech.fit.fields import transfer_fields
 from spharm_mech.fit.lsq import fit_sh, normal_equations, solve_normal_equations, solve_spd
-from spharm_mech.fit.pipeline import fit_mesh, resolve_field, rotate_fields, vertex_areas
+from spharm_mech.fit.pipeline import fit_mesh, resolve_field, rotate_fields
 from spharm_mech.sh.basis import degree_order, real_sh
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import rotate_parameters
+from spharm_mech.surface.mesh import vertex_areas
 from spharm_mech.surface.shape import SHShape
 from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
 from spharm_mech.synthetic.embryo import egg_outline

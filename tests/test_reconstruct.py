@@ -28,13 +28,14 @@ from spharm_mech.reconstruct import (
     signed_volume,
     surface_from_points,
 )
-from spharm_mech.reconstruct.mesh import boundary_loops, relax_tangential, triangle_quality
+from spharm_mech.reconstruct.mesh import boundary_loops, relax_tangential
 from spharm_mech.reconstruct.rbf import (
     evaluate_pu_rbf,
     fit_pu_rbf,
     off_surface_constraints,
     wendland_c2,
 )
+from spharm_mech.surface.mesh import triangle_quality
 
 # Paper, Supplementary Note 10: BDTNP outline through cell centres.
 PAPER_AREA_UM2 = 0.1492e6

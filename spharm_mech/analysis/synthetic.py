@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from spharm_mech.analysis.flow import flow_at
 from spharm_mech.analysis.strain import strain_at
+from spharm_mech.surface.mesh import face_areas
 from spharm_mech.surface.registration import RigidTransform
 from spharm_mech.surface.shape import SHShape
 from spharm_mech.surface.triangulate import angles_to_unit_vectors, unit_vectors_to_angles
@@ -25,8 +26,7 @@ def sample_material_points(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(θ, φ) ``(n,)`` of points spread uniformly by area over ``shape``."""
     mesh = SHShape(shape.coeffs).triangulate(level)
-    v = mesh.verts[mesh.faces]
-    area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    area = face_areas(mesh.verts, mesh.faces)
     tri = rng.choice(len(area), size=n, p=area / area.sum())
     r1, r2 = rng.random(n), rng.random(n)
     flip = r1 + r2 > 1

@@ -62,8 +62,8 @@ def convergence_study(
         ``mean_distance_um``, ``mean_distance_pct``, ``max_distance_um``,
         ``residual_rms_um``; the mesh's own area/volume in ``attrs``.
     """
-    from spharm_mech.fit.pipeline import outline_mesh, vertex_areas
-    from spharm_mech.reconstruct.mesh import mesh_area, signed_volume
+    from spharm_mech.fit.pipeline import outline_mesh
+    from spharm_mech.surface.mesh import mesh_area, signed_volume, vertex_areas
     from spharm_mech.surface.registration import distances_to_mesh
     from spharm_mech.surface.shape import SHShape
 

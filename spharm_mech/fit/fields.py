@@ -20,12 +20,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from spharm_mech.fit.config import DEFAULT_NEIGHBOURS
-
-
-def median_spacing(xyz: NDArray[np.float64]) -> float:
-    """Median distance (µm) from each point to its nearest other point."""
-    d, _ = cKDTree(xyz).query(xyz, k=2)
-    return float(np.median(d[:, 1]))
+from spharm_mech.surface.mesh import median_spacing
 
 
 def transfer_fields(
@@ -89,4 +84,4 @@ def transfer_fields(
     return fields, report
 
 
-__all__ = ["DEFAULT_NEIGHBOURS", "median_spacing", "transfer_fields"]
+__all__ = ["DEFAULT_NEIGHBOURS", "transfer_fields"]

@@ -34,14 +34,8 @@ from spharm_mech.fit.lsq import (
     solve_normal_equations,
 )
 from spharm_mech.genes import find_field
+from spharm_mech.surface.mesh import vertex_areas
 from spharm_mech.surface.shape import SHShape
-
-
-def vertex_areas(verts: NDArray[np.float64], faces: NDArray[np.int64]) -> NDArray[np.float64]:
-    """One third of the area of every incident triangle, ``(V,)`` µm²."""
-    v = verts[faces]
-    area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
-    return np.bincount(faces.ravel(), weights=np.repeat(area / 3.0, 3), minlength=len(verts))
 
 
 def fit_mesh(
@@ -206,5 +200,4 @@ __all__ = [
     "outline_mesh",
     "resolve_field",
     "rotate_fields",
-    "vertex_areas",
 ]

@@ -1,5 +1,9 @@
 """Small vectorised triangle-mesh helpers shared by the parameterisation modules.
 
+Areas, volumes, edges and the Euler characteristic are in :mod:`spharm_mech.surface.mesh`;
+this module holds what only the sphere maps need (angles, cotangent Laplacian, SPD
+factorisation, solid angles, the genus-0 precondition).
+
 All functions take ``verts : (V, 3) float`` and ``faces : (F, 3) int`` (vertex
 indices, counter-clockwise when seen from outside) and never loop over
 vertices or faces in Python.
@@ -9,53 +13,18 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import NDArray
-from scipy.sparse import csgraph
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 from scipy.sparse.linalg import splu
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
-
-
-def cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Row-wise cross product of two (N, 3) arrays (faster than ``np.cross`` here)."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
-
-
-def face_areas(verts: FloatArray, faces: IntArray) -> FloatArray:
-    """Unsigned area of each triangle.
-
-    Parameters
-    ----------
-    verts : (V, 3) float
-        Vertex positions (any length unit).
-    faces : (F, 3) int
-        Triangle vertex indices.
-
-    Returns
-    -------
-    (F,) float
-        Triangle areas, in the square of the unit of ``verts``.
-    """
-    a, b, c = (verts[faces[:, k]] for k in range(3))
-    return 0.5 * np.linalg.norm(cross(b - a, c - a), axis=1)
-
-
-def vertex_areas(verts: FloatArray, faces: IntArray) -> FloatArray:
-    """Barycentric vertex areas: one third of the area of each adjacent triangle.
-
-    Returns
-    -------
-    (V,) float
-        Vertex areas; they sum to the total surface area.
-    """
-    third = np.repeat(face_areas(verts, faces) / 3.0, 3)
-    return np.bincount(faces.ravel(), weights=third, minlength=len(verts))
+from spharm_mech.surface.mesh import (
+    FloatArray,
+    IntArray,
+    cross,
+    edge_stats,
+    euler_characteristic,
+    n_components,
+    signed_volumes,
+)
 
 
 def corner_angles(verts: FloatArray, faces: IntArray) -> FloatArray:
@@ -162,20 +131,6 @@ def factor_spd(matrix: sp.spmatrix) -> SPDFactor:
     return SPDFactor(matrix)
 
 
-def signed_volumes(points: FloatArray, faces: IntArray) -> FloatArray:
-    """``det(a, b, c)`` per triangle: six times the signed volume of (0, a, b, c).
-
-    For points on the unit sphere it is positive iff the triangle is
-    counter-clockwise seen from outside.
-
-    Returns
-    -------
-    (F,) float
-    """
-    a, b, c = (points[faces[:, k]] for k in range(3))
-    return np.einsum("ij,ij->i", a, cross(b, c))
-
-
 def solid_angles(points: FloatArray, faces: IntArray) -> FloatArray:
     """Signed solid angle (sr) of each geodesic triangle on the unit sphere.
 
@@ -230,25 +185,18 @@ def check_closed_genus0(verts: FloatArray, faces: IntArray) -> None:
         raise ValueError("faces reference vertices outside 0..V-1 (or there are no faces)")
     if np.any(np.bincount(faces.ravel(), minlength=n) == 0):
         raise ValueError("some vertices are not used by any face; remove them first")
-    src = faces.ravel()
-    dst = faces[:, [1, 2, 0]].ravel()
-    key = src.astype(np.int64) * n + dst
-    uniq, counts = np.unique(key, return_counts=True)
-    if np.any(counts > 1):
+    es = edge_stats(faces)
+    if es["n_misoriented"]:
         raise ValueError(
             "a directed edge is used by more than one face: "
             "non-manifold edge or inconsistent orientation"
         )
-    rev = dst.astype(np.int64) * n + src
-    if not np.all(np.isin(rev, uniq, assume_unique=False)):
+    if es["n_boundary"]:  # with no repeated half-edge, a missing reverse is a boundary edge
         raise ValueError("mesh is not closed (has boundary edges) or is inconsistently oriented")
-    n_edges = len(key) // 2
-    n_comp, _ = csgraph.connected_components(
-        sp.csr_matrix((np.ones(len(src)), (src, dst)), shape=(n, n)), directed=False
-    )
+    n_comp = n_components(n, faces)
     if n_comp != 1:
         raise ValueError(f"mesh has {n_comp} connected components; expected 1")
-    chi = n - n_edges + len(faces)
+    chi = euler_characteristic(faces, len(es["edges"]))
     if chi != 2:
         raise ValueError(f"Euler characteristic is {chi}, not 2: the mesh is not genus 0")
     if signed_volumes(verts - verts.mean(axis=0), faces).sum() <= 0:

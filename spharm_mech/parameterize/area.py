@@ -57,18 +57,9 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from ._geometry import (
-    FloatArray,
-    IntArray,
-    clamp_positive,
-    corner_incidence,
-    cotangent_weights,
-    cross,
-    face_areas,
-    factor_spd,
-    laplacian,
-    vertex_areas,
-)
+from spharm_mech.surface.mesh import FloatArray, IntArray, cross, face_areas, vertex_areas
+
+from ._geometry import clamp_positive, corner_incidence, cotangent_weights, factor_spd, laplacian
 
 
 @dataclass(frozen=True)

@@ -32,18 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ._geometry import (
-    FloatArray,
-    IntArray,
-    clamp_positive,
-    corner_angles,
-    cotangent_weights,
-    face_areas,
-    factor_spd,
-    laplacian,
-    signed_volumes,
-    vertex_areas,
-)
+from spharm_mech.surface.mesh import FloatArray, IntArray, face_areas, signed_volumes, vertex_areas
+
+from ._geometry import clamp_positive, corner_angles, cotangent_weights, factor_spd, laplacian
 
 
 @dataclass(frozen=True)

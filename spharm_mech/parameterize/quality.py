@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._geometry import FloatArray, IntArray, corner_angles, face_areas, solid_angles
+from spharm_mech.surface.mesh import FloatArray, IntArray, face_areas
+
+from ._geometry import corner_angles, solid_angles
 
 
 def _frame_coords(p0: FloatArray, p1: FloatArray, p2: FloatArray) -> FloatArray:

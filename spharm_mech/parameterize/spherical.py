@@ -46,8 +46,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spharm_mech.errors import InputError
+from spharm_mech.surface.mesh import FloatArray, IntArray, signed_volumes, vertex_areas
 
-from ._geometry import FloatArray, IntArray, check_closed_genus0, signed_volumes, vertex_areas
+from ._geometry import check_closed_genus0
 from .area import relax_area
 from .conformal import conformal_map
 from .mobius import mobius_normalize

@@ -12,9 +12,18 @@ from pathlib import Path
 
 import numpy as np
 from scipy import sparse
-from scipy.sparse.csgraph import connected_components
 
 from spharm_mech.errors import InputError
+
+# the measures are stated once in surface/mesh.py; their names stay importable from here
+from spharm_mech.surface.mesh import (
+    edge_stats,
+    euler_characteristic,
+    mesh_area,
+    n_components,
+    signed_volume,
+    triangle_quality,
+)
 
 __all__ = [
     "MeshCheckError",
@@ -111,65 +120,6 @@ def load_mesh(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
 
 
 # --------------------------------------------------------------------------- measures
-
-
-def mesh_area(verts: np.ndarray, faces: np.ndarray) -> float:
-    """Total surface area (µm²) of a triangle mesh."""
-    v = verts[faces]
-    return float(0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1).sum())
-
-
-def signed_volume(verts: np.ndarray, faces: np.ndarray) -> float:
-    """Enclosed signed volume (µm³); positive for outward-oriented closed meshes."""
-    v = verts[faces]
-    return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
-
-
-def triangle_quality(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Per-triangle quality ``q = 4√3 A / Σ ℓ²`` (1 = equilateral, 0 = degenerate).
-
-    Returns
-    -------
-    (F,) float ndarray
-    """
-    v = verts[faces]
-    e = np.stack([v[:, 1] - v[:, 0], v[:, 2] - v[:, 1], v[:, 0] - v[:, 2]], axis=1)
-    area = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
-    return 4.0 * np.sqrt(3.0) * area / np.maximum((e**2).sum(axis=(1, 2)), 1e-300)
-
-
-def edge_stats(faces: np.ndarray) -> dict[str, np.ndarray | int]:
-    """Undirected/directed edge incidence of a triangle list.
-
-    Returns
-    -------
-    dict with
-        ``edges`` (E, 2) int — unique undirected edges (sorted pairs);
-        ``counts`` (E,) int — faces per undirected edge;
-        ``n_boundary`` — edges used once; ``n_nonmanifold`` — edges used > 2 times;
-        ``n_misoriented`` — directed half-edges occurring more than once
-        (neighbouring faces with inconsistent winding).
-    """
-    he = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
-    und = np.sort(he, axis=1)
-    edges, counts = np.unique(und, axis=0, return_counts=True)
-    _, dcounts = np.unique(he, axis=0, return_counts=True)
-    return {
-        "edges": edges,
-        "counts": counts,
-        "n_boundary": int((counts == 1).sum()),
-        "n_nonmanifold": int((counts > 2).sum()),
-        "n_misoriented": int((dcounts > 1).sum()),
-    }
-
-
-def _n_components(n_verts: int, faces: np.ndarray) -> int:
-    """Connected components of the faces (through shared vertices)."""
-    used = np.unique(faces)
-    he = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    g = sparse.coo_matrix((np.ones(len(he)), (he[:, 0], he[:, 1])), shape=(n_verts, n_verts))
-    _, labels = connected_components(g, directed=False)
-    return int(len(np.unique(labels[used])))
 
 
 # --------------------------------------------------------------------------- holes
@@ -418,7 +368,7 @@ def check_genus0(
     n_unref = int(len(verts) - len(np.unique(faces)))
     rep["n_unreferenced_vertices"] = n_unref
     record("unreferenced_vertices", n_unref == 0, f"{n_unref} vertices not used by any face")
-    rep["n_components"] = _n_components(len(verts), faces)
+    rep["n_components"] = n_components(len(verts), faces)
     record("connected", rep["n_components"] == 1, f"{rep['n_components']} connected components")
     es = edge_stats(faces)
     rep["n_edges"] = int(len(es["edges"]))
@@ -432,8 +382,7 @@ def check_genus0(
     )
     m = to_open3d(verts, faces)
     record("vertex_manifold", bool(m.is_vertex_manifold()), "a vertex has more than one face fan")
-    n_used = len(verts) - n_unref
-    rep["euler"] = int(n_used - rep["n_edges"] + len(faces))
+    rep["euler"] = euler_characteristic(faces, rep["n_edges"])
     record("euler", rep["euler"] == 2, f"Euler characteristic {rep['euler']} != 2 (not genus 0)")
     rep["area"] = mesh_area(verts, faces)
     rep["volume"] = signed_volume(verts, faces)

@@ -4,15 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
-from scipy.spatial import cKDTree
 
-__all__ = ["estimate_normals", "median_spacing", "exterior_mask"]
+from spharm_mech.surface.mesh import median_spacing
 
-
-def median_spacing(xyz: np.ndarray) -> float:
-    """Median nearest-neighbour distance of a point cloud (µm)."""
-    d, _ = cKDTree(xyz).query(xyz, k=2)
-    return float(np.median(d[:, 1]))
+__all__ = ["estimate_normals", "exterior_mask"]
 
 
 def exterior_mask(occupied: np.ndarray) -> np.ndarray:

@@ -38,7 +38,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
-from spharm_mech.reconstruct.normals import median_spacing
+from spharm_mech.surface.mesh import median_spacing
 
 __all__ = [
     "PUPatch",

@@ -320,14 +320,14 @@ def _inspect_genes(path: Path) -> dict:
 
 def _inspect_mesh(path: Path) -> dict:
     from spharm_mech.io.mesh import read_mesh_fields
-    from spharm_mech.reconstruct.mesh import _n_components, edge_stats, load_mesh
+    from spharm_mech.reconstruct.mesh import load_mesh
+    from spharm_mech.surface.mesh import edge_stats, euler_characteristic, n_components
 
     verts, faces = load_mesh(path)
     fields = read_mesh_fields(path, len(verts)) if path.suffix.lower() == ".ply" else {}
     es = edge_stats(faces)
-    n_used = len(np.unique(faces))
-    euler = int(n_used - len(es["edges"]) + len(faces))
-    n_comp = _n_components(len(verts), faces)
+    euler = euler_characteristic(faces, len(es["edges"]))
+    n_comp = n_components(len(verts), faces)
     closed = es["n_boundary"] == 0
     manifold = es["n_nonmanifold"] == 0
     warnings: list[str] = []

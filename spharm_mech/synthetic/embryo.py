@@ -25,6 +25,7 @@ from scipy.spatial import cKDTree
 
 from spharm_mech.conventions import CANONICAL_AXES, coefficient_index
 from spharm_mech.sh.transform import SHGrid
+from spharm_mech.surface.mesh import face_areas
 from spharm_mech.surface.shape import SHShape
 from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
 
@@ -128,8 +129,7 @@ def _poisson_disk_on_shape(
 ) -> tuple[NDArray, NDArray, NDArray]:
     """~n_target points on the SH surface with a minimum spacing, as (θ, φ, xyz)."""
     tri = shape.triangulate(level=5)
-    v = tri.verts[tri.faces]
-    tri_area = 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
+    tri_area = face_areas(tri.verts, tri.faces)
     total_area = tri_area.sum()
     n_candidates = 5 * n_target
     pick = rng.choice(len(tri_area), size=n_candidates, p=tri_area / total_area)
