@@ -1,15 +1,27 @@
-# The regime map of issue 13 (not run yet): overlay of config/paper.yaml.
-#   snakemake --cores 2 --configfile config/paper.yaml config/regime.yaml results/paper/sweep/regime/table.csv
-# 2 readings x 3 thicknesses (k_b over 3.6 decades: h^3) x 4 lambdas x 7 activity maps
-# x 2 reference curvatures = 336 points, each gamma 2 -> 20 -> 100 on vfi_result.shp3.
-# On a cluster: --profile workflow/profiles/slurm (one job per point).
+# The regime map of issue 13: where does the 8-cell dorsal band fold at gamma = 20 while
+# the mesoderm stays frustrated at gamma = 100? Overlay of config/paper.yaml:
+#   snakemake --cores 2 --configfile config/paper.yaml config/regime.yaml -- \
+#     results/paper_L20/sweep/regime/table.csv results/paper_L20/sweep/regime_curvature/table.csv
+# On a cluster: add --profile workflow/profiles/slurm (one job per point).
+#
+# The sample is the paper's embryo (vfi_result.shp3) truncated to L = 20 (sample paper_L20:
+# its own results folder, so the L = 36 paper runs are untouched); docs/validation/README.md
+# ("Regime map") re-runs the points near the furrow / no-furrow boundary at L = 36 and 48.
+#   regime:            2 readings x 2 thicknesses (k_b x 4096: 3.6 decades) x 4 lambdas
+#                      x 7 activity maps = 112 points, reference curvature from the data
+#   regime_curvature:  the second reference curvature (-0.05 1/um, a 20 um furrow radius)
+#                      for band8 and the mesoderm, 2 readings x 2 thicknesses x 2 lambdas = 16
+# Each point runs gamma 2 -> 20 -> 100 (one table row per step).
+samples: config/samples_regime.tsv
+reconstruct:
+  lmax: 20
 sweep:
   regime:
     description: where does the 8-cell band fold while the mesoderm stays frustrated?
     scenario: vf
-    samples: [paper]
+    samples: [paper_L20]
     axes:
-      material.thickness: [0.5, 2.0, 8.0]
+      material.thickness: [0.5, 8.0]
       stiffness_ratio: [1.0, 5.0, 20.0, 50.0]
       events:
         - [{name: band4, kind: dorsal_band, band_cells: 4}]
@@ -19,8 +31,22 @@ sweep:
         - [{name: band12, kind: dorsal_band, band_cells: 12}]
         - [{name: band16, kind: dorsal_band, band_cells: 16}]
         - [{name: meso, kind: mesoderm, target_fraction: 0.16}]
-      # null: -(mean undeformed H over the active region); -0.05 1/um: a 20 um furrow radius
-      reference_curvature: [null, -0.05]
+      gamma_steps: [[2.0, 20.0, 100.0]]
+    points:
+      - {legacy_stiffness: false}
+      - {legacy_stiffness: true}
+    plot: {x: stiffness_ratio, y: material.thickness}
+  regime_curvature:
+    description: the same question at a prescribed reference curvature of -0.05 1/um
+    scenario: vf
+    samples: [paper_L20]
+    axes:
+      material.thickness: [0.5, 8.0]
+      stiffness_ratio: [1.0, 20.0]
+      events:
+        - [{name: band8, kind: dorsal_band, band_cells: 8}]
+        - [{name: meso, kind: mesoderm, target_fraction: 0.16}]
+      reference_curvature: [-0.05]
       gamma_steps: [[2.0, 20.0, 100.0]]
     points:
       - {legacy_stiffness: false}

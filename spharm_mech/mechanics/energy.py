@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from spharm_mech.mechanics._shell_kernel import shell_terms
 from spharm_mech.mechanics.material import Material
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.geometry import surface_geometry
@@ -149,6 +150,13 @@ class ShellEnergy:
         self._kb = material.bending_modulus * self.bending_scale
         self._pw = np.ascontiguousarray(self.grid.parameter_weights)
         self._kw = self._kb * self._pw  # k_b times the dθ dφ weights
+        self._node_fields = (
+            *self._inv0,
+            self._inv_det0,
+            self._strain_weights,
+            self._kw,
+            self.preferred_curvature,
+        )
 
     # -- energy -------------------------------------------------------------------------------
     def __call__(
@@ -172,8 +180,7 @@ class ShellEnergy:
         EnergyTerms
         """
         d = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
-        cross = cross3(d[1], d[2])
-        strain, bending, grads = self._grid_terms(d, cross, gradient)
+        strain, bending, grads, cross = self._grid_terms(d, gradient)
         penalty, contact_grads = contact(d, gradient) if contact is not None else (0.0, None)
         grad = None
         if gradient and contact_grads is None:
@@ -222,7 +229,7 @@ class ShellEnergy:
         dy = dz * lam  # derivatives of y; the value slot is rebuilt below
         dy[0] = centre + lam * offset
         cross_y = cross_z * lam**2
-        strain, bending, grads = self._grid_terms(dy, cross_y, gradient)
+        strain, bending, grads, _ = self._grid_terms(dy, gradient)
         penalty, contact_grads = contact(dy, gradient) if contact is not None else (0.0, None)
         grad = None
         if gradient:
@@ -248,95 +255,33 @@ class ShellEnergy:
         terms = EnergyTerms(strain + bending, strain, bending, grad, target_volume, penalty)
         return terms, lam
 
-    def _grid_terms(self, d: NDArray, cross: NDArray, gradient: bool):
+    def _grid_terms(self, d: NDArray, gradient: bool):
         """Strain and bending energy from the grid derivatives, and their grid gradients.
+
+        One compiled pass over the nodes (:func:`~spharm_mech.mechanics._shell_kernel.shell_terms`).
 
         Parameters
         ----------
         d : (6, 3, nθ, nφ) float
             Grid values of the :data:`DERIVS` of the deformed surface.
-        cross : (3, nθ, nφ) float
-            ``S_θ × S_φ``.
 
         Returns
         -------
         strain, bending : float
         grads : (5, 3, nθ, nφ) float or None
             ``∂E/∂(D S)`` for ``D`` in ``DERIVS[1:]`` (E does not depend on S itself).
+        cross : (3, nθ, nφ) float
+            ``S_θ × S_φ``.
         """
-        st, sp = d[1], d[2]
-        E, F, G = dot3(st, st), dot3(st, sp), dot3(sp, sp)
-        strain = bending = 0.0
-        grads = np.zeros((5, *st.shape)) if gradient else None
-        dE = dF = dG = 0.0
-        if self.include_strain:
-            strain, parts = self._strain(E, F, G, gradient)
-            if gradient:
-                dE, dF, dG = parts
-        if self.include_bending:
-            bending, parts = self._bending(d, cross, E, F, G, gradient)
-            if gradient:
-                b_e, b_f, b_g, g_a, a, g_l, g_m, g_n = parts
-                dE, dF, dG = dE + b_e, dF + b_f, dG + b_g
-                # a = s (S_θ × S_φ): ∂(g_a·a)/∂S_θ = s S_φ × g_a, ∂/∂S_φ = s g_a × S_θ
-                cross3(sp, g_a, out=grads[0])
-                cross3(g_a, st, out=grads[1])
-                if self.orientation < 0:
-                    grads[:2] *= -1.0
-                np.multiply(g_l, a, out=grads[2])
-                np.multiply(g_m, a, out=grads[3])
-                np.multiply(g_n, a, out=grads[4])
-        if gradient:
-            grads[0] += (2.0 * dE) * st + dF * sp
-            grads[1] += dF * st + (2.0 * dG) * sp
-        return strain, bending, grads
-
-    def _strain(self, E, F, G, gradient):
-        mu = self.material.shear_modulus
-        bulk = self.material.bulk_modulus
-        a_e, a_f, a_g = self._inv0
-        det = E * G - F * F
-        trace = a_e * E + a_f * F + a_g * G  # tr(ḡ⁻¹ g)
-        J = np.sqrt(det * self._inv_det0)
-        j23 = np.cbrt(J)
-        j23 = 1.0 / (j23 * j23)  # J^(-2/3)
-        i1 = j23 * (trace + 1.0)  # Ī1 with λ3 = 1
-        w = self._strain_weights
-        energy = float(np.vdot(neo_hookean_density(trace, J, mu, bulk), w))
-        if not gradient:
-            return energy, None
-        # ∂W/∂trace and ∂W/∂J, then chain through trace(E,F,G) and J = sqrt(det/det0):
-        # ∂J/∂(E, F, G) = (G, −2F, E) / (2 J det0) = (G, −2F, E) · J / (2 det)
-        w_trace = (0.5 * mu) * j23 * w
-        w_j = ((-mu / 3.0) * i1 / J + bulk * (J - 1.0)) * w * J / (2.0 * det)
-        return energy, (
-            w_trace * a_e + w_j * G,
-            w_trace * a_f - 2.0 * w_j * F,
-            w_trace * a_g + w_j * E,
+        return shell_terms(
+            d,
+            self._node_fields,
+            (self.material.shear_modulus, self.material.bulk_modulus),
+            self.orientation,
+            strain=self.include_strain,
+            bending=self.include_bending,
+            gradient=gradient,
         )
-
-    def _bending(self, d, cross, E, F, G, gradient):
-        a = cross if self.orientation > 0 else -cross  # outward, |a| = W
-        W = np.sqrt(E * G - F * F)
-        lp, mp, np_ = dot3(d[3], a), dot3(d[4], a), dot3(d[5], a)
-        num = E * np_ + G * lp - 2.0 * F * mp
-        inv_w = 1.0 / W
-        H = (-0.5 * num) * inv_w**3
-        diff = H - self.preferred_curvature
-        k = self._kw
-        energy = 0.25 * float(np.vdot(k * diff, diff * W))
-        if not gradient:
-            return energy, None
-        # e = k/4 (H − C0)² W with H = −num / (2 W³)
-        g_num = (-0.25 * k) * diff * inv_w**2  # ∂e/∂H · ∂H/∂num
-        g_w = k * diff * (0.25 * diff - 1.5 * H)  # ∂e/∂W at fixed num
-        half_gw = 0.5 * g_w * inv_w  # ∂W/∂(E, F, G) = (G, −2F, E) / (2W)
-        b_e = g_num * np_ + half_gw * G
-        b_f = -2.0 * (g_num * mp + half_gw * F)
-        b_g = g_num * lp + half_gw * E
-        g_l, g_m, g_n = g_num * G, -2.0 * g_num * F, g_num * E
-        g_a = g_l * d[3] + g_m * d[4] + g_n * d[5]
-        return energy, (b_e, b_f, b_g, g_a, a, g_l, g_m, g_n)
 
 
 def dot3(a: NDArray, b: NDArray) -> NDArray:
