@@ -22,8 +22,22 @@ _FAST = {"nsz", "arcp", "contract", "reassoc"}
 
 @numba.njit(cache=True, boundscheck=False, nogil=True, fastmath=_FAST)
 def _shell_terms(
-    d, inv_e, inv_f, inv_g, inv_det0, strain_w, bend_w, c0, mu, bulk, orientation,
-    with_strain, with_bending, with_gradient, grads, cross,
+    d,
+    inv_e,
+    inv_f,
+    inv_g,
+    inv_det0,
+    strain_w,
+    bend_w,
+    c0,
+    mu,
+    bulk,
+    orientation,
+    with_strain,
+    with_bending,
+    with_gradient,
+    grads,
+    cross,
 ):  # pragma: no cover - compiled
     n = d.shape[2]
     strain = 0.0
@@ -151,8 +165,16 @@ def shell_terms(
         grads = np.empty((5, 3, n)) if bending else np.zeros((5, 3, n))
     cross = np.empty((3, n))
     s, b = _shell_terms(
-        flat, *fields, float(moduli[0]), float(moduli[1]), float(orientation),
-        strain, bending, gradient, grads, cross,
+        flat,
+        *fields,
+        float(moduli[0]),
+        float(moduli[1]),
+        float(orientation),
+        strain,
+        bending,
+        gradient,
+        grads,
+        cross,
     )
     out = grads.reshape(5, 3, *shape) if gradient else None
     return float(s), float(b), out, cross.reshape(3, *shape)
