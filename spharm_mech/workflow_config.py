@@ -26,7 +26,7 @@ from spharm_mech.genes import GENE_ALIASES, base_name, matching_fields  # noqa: 
 #: Genes of the synthetic embryo (:data:`spharm_mech.synthetic.embryo.GENES`).
 SYNTHETIC_GENES = ("sna", "twi", "hkb", "dl", "Dfd", "eve", "ftz")
 
-#: Default genes per activity kind (:data:`spharm_mech.activity.maps.DEFAULT_GENES`).
+#: Default genes per activity kind (:data:`spharm_mech.activity.events.DEFAULT_GENES`).
 DEFAULT_EVENT_GENES = {
     "mesoderm": ("sna", "twi"),
     "dorsal_band": ("dl",),

@@ -525,7 +525,7 @@ def test_a_directory_given_as_input_file_says_so(tmp_path, capsys, canonical_sha
 
 
 def test_activity_maps_and_commands_share_one_alias_rule():
-    from spharm_mech.activity.maps import find_gene_field
+    from spharm_mech.activity.signals import find_gene_field
     from spharm_mech.errors import InputError
     from spharm_mech.genes import find_field
 

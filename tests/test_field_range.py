@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from spharm_mech.activity.maps import sh_field_range
+from spharm_mech.activity.signals import sh_field_range
 from spharm_mech.io.shp3 import read_shp3
 from spharm_mech.sh.transform import SHGrid, evaluate
 

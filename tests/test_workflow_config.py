@@ -81,7 +81,7 @@ def test_event_schema_covers_activity_event():
 
 
 def test_copied_constants_match_the_package():
-    from spharm_mech.activity.maps import DEFAULT_GENES
+    from spharm_mech.activity.events import DEFAULT_GENES
     from spharm_mech.synthetic.embryo import GENES
 
     assert tuple(GENES) == wc.SYNTHETIC_GENES
