@@ -21,10 +21,10 @@ from spharm_mech.activity import (
     ventral_furrow_event,
     weighted_percentile,
 )
-from spharm_mech.activity.plot import plot_activity_3d, plot_activity_chart
 from spharm_mech.conventions import coefficient_index, n_coefficients
 from spharm_mech.errors import InputError
 from spharm_mech.io.shp3 import read_shp3, write_shp3
+from spharm_mech.plot.activity import plot_activity_3d, plot_activity_chart
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.shape import SHShape
 from spharm_mech.synthetic.embryo import synthetic_embryo

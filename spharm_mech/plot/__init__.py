@@ -1,1 +1,1 @@
-"""Figures of SH shapes: angular (θ, φ) maps and 3D views coloured by a field (PNG, Agg)."""
+"""Figures of SH shapes (PNG, Agg): angular (θ, φ) maps, 3D views by field, activity maps."""

@@ -26,6 +26,55 @@ def vertex_values(shape: SHShape, name: str, theta: NDArray, phi: NDArray) -> ND
     raise KeyError(f"no field {name!r}; fields are {shape.field_names}")
 
 
+def draw_shaded(
+    ax,
+    verts: NDArray[np.float64],
+    faces: NDArray[np.int64],
+    face_colours: NDArray[np.float64],
+    elev: float,
+    azim: float,
+    *,
+    seamless: bool = False,
+) -> None:
+    """Draw a triangle mesh on a 3D axis, Lambert-shaded by a headlight, in true proportions.
+
+    Parameters
+    ----------
+    ax : matplotlib 3D axis
+    verts : (V, 3) float
+        Vertex positions (µm).
+    faces : (F, 3) int
+    face_colours : (F, 4) float
+        RGBA per face before shading.
+    elev, azim : float
+        View (degrees, matplotlib ``view_init``); the light comes from the viewer.
+    seamless : bool
+        Draw edges in the face colour, which hides the anti-aliasing seams between faces.
+    """
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    corners = verts[faces]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    # Lambert shading with a headlight: light along the viewing direction, so curvature reads
+    e, a = np.radians(elev), np.radians(azim)
+    eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    shade = 0.35 + 0.65 * np.clip(normals @ eye, 0.0, 1.0)
+    colours = np.array(face_colours, dtype=float)
+    colours[:, :3] *= shade[:, None]
+    if seamless:
+        edges = {"edgecolors": colours, "linewidths": 0.2, "antialiased": False}
+    else:
+        edges = {"edgecolors": "none", "linewidths": 0}
+    ax.add_collection3d(Poly3DCollection(corners, facecolors=colours, **edges))
+    lo, hi = verts.min(axis=0), verts.max(axis=0)
+    for setter, a_, b_ in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), lo, hi, strict=True):
+        setter(a_, b_)
+    ax.set_box_aspect(hi - lo)  # true proportions, µm equal on all axes
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_axis_off()  # the tick labels of a 3D box only clutter an orthographic-ish view
+
+
 def plot_embryo_3d(
     shape: SHShape,
     name: str,
@@ -54,7 +103,6 @@ def plot_embryo_3d(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib import colors
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     tri = SHShape(shape.coeffs).triangulate(level)
     verts, faces = tri.verts, tri.faces
@@ -62,28 +110,12 @@ def plot_embryo_3d(
     face_values = values[faces].mean(axis=1)
     norm = colors.Normalize(vmin=float(values.min()), vmax=float(values.max()))
     base = plt.get_cmap(cmap)(norm(face_values))
-    corners = verts[faces]
-    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     lo, hi = verts.min(axis=0), verts.max(axis=0)
 
     fig = plt.figure(figsize=(4.6 * len(views) + 0.8, 3.6), dpi=130)
     for i, (title, elev, azim) in enumerate(views):
         ax = fig.add_subplot(1, len(views), i + 1, projection="3d")
-        # Lambert shading with a headlight: light along the viewing direction
-        e, a = np.radians(elev), np.radians(azim)
-        eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
-        shade = 0.35 + 0.65 * np.clip(normals @ eye, 0.0, 1.0)
-        face_colors = base.copy()
-        face_colors[:, :3] *= shade[:, None]
-        ax.add_collection3d(
-            Poly3DCollection(corners, facecolors=face_colors, edgecolors="none", linewidths=0)
-        )
-        for setter, a, b in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), lo, hi, strict=True):
-            setter(a, b)
-        ax.set_box_aspect(hi - lo)  # true proportions, µm equal on all axes
-        ax.view_init(elev=elev, azim=azim)
-        ax.set_axis_off()  # the tick labels of a 3D box only clutter an orthographic-ish view
+        draw_shaded(ax, verts, faces, base, elev, azim)
         ax.set_title(f"{title} (elev {elev:.0f}°, azim {azim:.0f}°)", fontsize=9)
     mappable = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(mappable, ax=fig.axes, shrink=0.6, fraction=0.02, pad=0.01, label=name)
@@ -99,4 +131,4 @@ def plot_embryo_3d(
     return path
 
 
-__all__ = ["DEFAULT_VIEWS", "plot_embryo_3d", "vertex_values"]
+__all__ = ["DEFAULT_VIEWS", "draw_shaded", "plot_embryo_3d", "vertex_values"]

@@ -1,8 +1,9 @@
-"""Figures of activity maps: a 2D angular (θ, φ) chart and a 3D view on the embryo.
+"""Figures of activity maps: a 2D angular (θ, φ) chart and a 3D view on the embryo (PNG, Agg).
 
 Both accept either grid values ``(nθ, nφ)`` on ``shape.grid()`` (the exact
-map, e.g. :attr:`ActivityResult.values_grid`) or SH coefficients
-``((Lmax+1)²,)`` (e.g. the stored field, which shows its Gibbs ringing).
+map, e.g. :attr:`~spharm_mech.activity.ActivityResult.values_grid`) or SH coefficients
+``((Lmax+1)²,)`` (e.g. the stored field, which shows its Gibbs ringing). The 3D panels are
+drawn like every 3D view of the package (:func:`spharm_mech.plot.view3d.draw_shaded`).
 """
 
 from __future__ import annotations
@@ -10,16 +11,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")  # headless: figures go to files only
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
-
-from spharm_mech.sh.transform import SHGrid, evaluate  # noqa: E402
-from spharm_mech.surface.shape import SHShape  # noqa: E402
+from spharm_mech.plot.view3d import draw_shaded
+from spharm_mech.sh.transform import SHGrid, evaluate
+from spharm_mech.surface.shape import SHShape
 
 
 def _grid_values(shape: SHShape, values: NDArray, grid: SHGrid | None) -> tuple[NDArray, SHGrid]:
@@ -66,6 +63,11 @@ def plot_activity_chart(
     -------
     Path
     """
+    import matplotlib
+
+    matplotlib.use("Agg")  # headless: figures go to files only
+    import matplotlib.pyplot as plt
+
     vals, grid = _grid_values(shape, values, grid)
     if contour is None and np.isin(vals, (0.0, 1.0)).mean() > 0.9:  # a (cell-edged) binary map
         contour = 0.5
@@ -132,16 +134,17 @@ def plot_activity_3d(
     -------
     Path
     """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     tri = shape.triangulate(level)
     vals = _vertex_values(shape, coeffs_or_values, tri.theta, tri.phi, grid)
     face_vals = vals[tri.faces].mean(axis=1)
-    v = tri.verts[tri.faces]  # (F, 3, 3)
-    normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     lo, hi = float(np.min(face_vals)), float(np.max(face_vals))
     norm = plt.Normalize(min(lo, 0.0), max(hi, 1.0) if hi <= 1.0 else hi)
     colours = plt.get_cmap(cmap)(norm(face_vals))
-    lo_xyz, hi_xyz = tri.verts.min(axis=0), tri.verts.max(axis=0)
 
     n_views = len(views)
     fig = plt.figure(figsize=(7, 2.1 * n_views + 0.5))
@@ -150,23 +153,7 @@ def plot_activity_3d(
         # explicit panel boxes: constrained layout mis-sizes 3D axes
         h = top / n_views
         ax = fig.add_axes((0.0, top - (n + 1) * h, 0.86, h), projection="3d")
-        # Lambert shading towards the viewer, so the curvature reads
-        e, a = np.radians(elev), np.radians(azim)
-        eye = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
-        shade = 0.35 + 0.65 * np.clip(normals @ eye, 0.0, 1.0)
-        c = colours.copy()
-        c[:, :3] *= shade[:, None]
-        # edges drawn in the face colour hide the anti-aliasing seams between faces
-        ax.add_collection3d(
-            Poly3DCollection(v, facecolors=c, edgecolors=c, linewidths=0.2, antialiased=False)
-        )
-        for setter, lo_, hi_ in zip(
-            (ax.set_xlim, ax.set_ylim, ax.set_zlim), lo_xyz, hi_xyz, strict=True
-        ):
-            setter(lo_, hi_)
-        ax.set_box_aspect(hi_xyz - lo_xyz, zoom=1.0)  # true proportions
-        ax.view_init(elev=elev, azim=azim)
-        ax.set_axis_off()
+        draw_shaded(ax, tri.verts, tri.faces, colours, elev, azim, seamless=True)
         ax.text2D(0.02, 0.9, f"elev {elev:g}°, azim {azim:g}°", transform=ax.transAxes, fontsize=9)
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, cax=fig.add_axes((0.88, 0.25, 0.03, 0.5)), label="activity")
@@ -175,3 +162,6 @@ def plot_activity_3d(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+__all__ = ["plot_activity_3d", "plot_activity_chart"]
