@@ -9,17 +9,12 @@ import pandas as pd
 import pytest
 
 from spharm_mech.analysis.compare import compare_anisotropy, compare_flow
-from spharm_mech.analysis.observations import (
-    ObservationWarning,
-    attach_to_surface,
-    map_cells,
-    read_cells,
-    read_tracks,
-    track_displacements,
-    transform_from_dict,
-)
+from spharm_mech.analysis.observations import attach_to_surface, map_cells, track_displacements
 from spharm_mech.analysis.synthetic import synthetic_cells, synthetic_tracks, write_trackmate_csv
 from spharm_mech.errors import InputError
+from spharm_mech.io.cells import read_cells
+from spharm_mech.io.tracks import ObservationWarning, read_tracks
+from spharm_mech.io.transform import transform_from_dict
 from spharm_mech.surface.registration import RigidTransform
 from spharm_mech.surface.shape import SHShape
 from spharm_mech.synthetic.embryo import egg_outline

@@ -1,8 +1,9 @@
 """Observed tissue flow (tracked cells) and cell shapes (segmented cells), in the shape's frame.
 
 The readers live in :mod:`spharm_mech.io.tracks` (TrackMate CSV/TSV/XML, plain
-``track_id,t,x,y,z``, mapped tables; units converted to µm and minutes) and
-:mod:`spharm_mech.io.cells`; their names stay importable from here.
+``track_id,t,x,y,z``, mapped tables; units converted to µm and minutes),
+:mod:`spharm_mech.io.cells` and :mod:`spharm_mech.io.transform` (the rigid transform of
+the observations); their names stay importable from here.
 
 Checks (one-line :class:`~spharm_mech.errors.InputError` or a warning with a
 count; nothing is dropped silently): missing columns, non-numeric rows, spots
@@ -14,11 +15,8 @@ far from the surface (flagged, excluded from comparisons, counted).
 
 from __future__ import annotations
 
-import json
-import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -26,66 +24,22 @@ from numpy.typing import NDArray
 
 from spharm_mech.analysis.flow import Projection, project_to_surface, projection_mesh
 from spharm_mech.errors import InputError
-from spharm_mech.io.cells import AXIS_COLUMNS, COV_COLUMNS, read_cells
-from spharm_mech.io.tracks import (
+
+# the file readers live in io/; their names stay importable from here
+from spharm_mech.io.cells import AXIS_COLUMNS, COV_COLUMNS, read_cells  # noqa: F401
+from spharm_mech.io.tracks import (  # noqa: F401
     PLAIN_COLUMNS,
     TRACKMATE_COLUMNS,
     ObservationWarning,
     _warn,
     read_tracks,
 )
+from spharm_mech.io.transform import read_transform, transform_from_dict  # noqa: F401
 from spharm_mech.surface.registration import RigidTransform, rigid_register
 from spharm_mech.surface.shape import SHShape, Triangulation
 
-PathLike = str | os.PathLike
-#: re-exported readers and names (they moved to spharm_mech.io)
-REEXPORTED = (
-    AXIS_COLUMNS,
-    COV_COLUMNS,
-    PLAIN_COLUMNS,
-    TRACKMATE_COLUMNS,
-    ObservationWarning,
-    read_cells,
-    read_tracks,
-)
-
 #: Default distance (µm) beyond which a point is "far from the surface".
 DEFAULT_MAX_DISTANCE = 20.0
-
-
-def read_transform(path: PathLike) -> RigidTransform:
-    """A rigid transform from JSON ``{"rotation": 3×3, "translation": 3}`` or ``{"matrix": 4×4}``.
-
-    ``x_canonical = rotation @ x + translation`` — the ``transform`` that
-    :func:`~spharm_mech.surface.align.canonical_alignment` returns.
-    """
-    path = Path(path)
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: cannot read transform ({exc})") from None
-    return transform_from_dict(data, str(path))
-
-
-def transform_from_dict(data: Mapping | RigidTransform, where: str = "transform") -> RigidTransform:
-    """See :func:`read_transform`."""
-    if isinstance(data, RigidTransform):
-        return data
-    if "matrix" in data:
-        m = np.asarray(data["matrix"], dtype=float)
-        if m.shape != (4, 4):
-            raise InputError(f"{where}: matrix must be 4x4")
-        rot, trans = m[:3, :3], m[:3, 3]
-    elif "rotation" in data:
-        rot = np.asarray(data["rotation"], dtype=float)
-        trans = np.asarray(data.get("translation", np.zeros(3)), dtype=float)
-    else:
-        raise InputError(f"{where}: needs 'rotation' (+ 'translation') or a 4x4 'matrix'")
-    if rot.shape != (3, 3) or trans.shape != (3,):
-        raise InputError(f"{where}: rotation must be 3x3 and translation 3 values")
-    if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6):
-        raise InputError(f"{where}: rotation is not orthogonal")
-    return RigidTransform(rot, trans)
 
 
 # -- checks ------------------------------------------------------------------------------
