@@ -59,6 +59,11 @@ MEMBRANE_MARGIN = 0.05
 PENALTY_START = 100.0
 PENALTY_GROWTH = 10.0
 PENALTY_LEVELS = 6
+#: Largest factor of one level: with a force balance at contact the excess shrinks like
+#: 1/weight, so a level multiplies the weight by twice the ratio of the excess to the
+#: allowed one (at least PENALTY_GROWTH, at most this); a deep first crossing at a high γ
+#: then takes one level, not three.
+PENALTY_GROWTH_MAX = 1e3
 
 _RESULT_NAMES = {
     1: "success",
@@ -422,10 +427,14 @@ def minimise(
         if level:
             state["best"], state["best_x"], state["f_trace"] = np.inf, None, []
             if not membrane_ok:
-                contact.membrane_weight *= PENALTY_GROWTH
+                # the penalty counts from −margin; the allowed excess is margin − inside
+                growth = penalty_growth(
+                    state["max_distance"] + contact.margin, contact.margin - inside
+                )
+                contact.membrane_weight *= growth
                 log(
                     f"{label} membrane: a grid point {state['max_distance']:+.3f} um from the "
-                    f"membrane (allowed {-inside:+.3f}); penalty x{PENALTY_GROWTH:g}"
+                    f"membrane (allowed {-inside:+.3f}); penalty x{growth:.3g}"
                 )
             if not between_ok:
                 # the grid points are inside but the surface between them bulges out (a coarse
@@ -437,10 +446,12 @@ def minimise(
                     f"outside; grid points kept {inside:.3f} um inside"
                 )
             if not contact_ok:
-                self_contact.weight *= PENALTY_GROWTH
+                delta = self_contact.contact_distance
+                growth = penalty_growth(delta - self_contact.min_gap, 0.5 * delta)
+                self_contact.weight *= growth
                 log(
                     f"{label} self-contact: gap {self_contact.min_gap:+.3f} um (allowed "
-                    f"{0.5 * self_contact.contact_distance:+.3f}); penalty x{PENALTY_GROWTH:g}"
+                    f"{0.5 * delta:+.3f}); penalty x{growth:.3g}"
                 )
         x, code = _optimise_with_restarts(
             outer, nlopt, x, scale, state, settings, t0, attempts, label, log
@@ -498,6 +509,18 @@ def minimise(
         history=state["history"],
         gradient_norm=gradient_norm,
     )
+
+
+def penalty_growth(excess: float, allowed: float) -> float:
+    """Factor for a penalty weight whose constraint is violated by ``excess`` > ``allowed``.
+
+    A quadratic penalty ``w x²`` against a fixed force ``f`` settles at ``x = f / 2w``, so
+    ``2 excess / allowed`` brings ``x`` to half the allowed excess; clipped to
+    [:data:`PENALTY_GROWTH`, :data:`PENALTY_GROWTH_MAX`].
+    """
+    if not (allowed > 0 and np.isfinite(excess)):
+        return PENALTY_GROWTH
+    return float(np.clip(2.0 * excess / allowed, PENALTY_GROWTH, PENALTY_GROWTH_MAX))
 
 
 def _budget_left(state: dict, settings: SolverSettings, t0: float) -> bool:
