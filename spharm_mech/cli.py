@@ -15,27 +15,33 @@ from pathlib import Path
 from spharm_mech import __version__
 from spharm_mech.errors import InputError
 
+# the options' defaults: one dataclass per stage (import-light, no numpy)
+from spharm_mech.stages.config import (
+    CompareConfig,
+    ExportConfig,
+    MeasureConfig,
+    ObservationsConfig,
+    PlotConfig,
+    PredictConfig,
+    ReconstructConfig,
+    SymmetryConfig,
+    SyntheticConfig,
+)
+
 
 def _cmd_measure(args: argparse.Namespace) -> int:
-    from spharm_mech.io.shp3 import read_shp3
+    from spharm_mech.stages.shapes import measure_shape
 
-    shape = read_shp3(args.shape)
-    if args.fixed_grid:
-        grid = shape.grid(args.oversampling)
-        quadrature = {"n_theta": grid.n_theta, "n_phi": grid.n_phi}
-        quadrature.update(oversampling=float(grid.oversampling), converged=None)
-        result = {"file": str(args.shape), **shape.measure(grid), "quadrature": quadrature}
-    else:
-        # refine the grid until the measures stop changing (or say why they did not)
-        result = {
-            "file": str(args.shape),
-            **shape.measure_converged(
-                rtol=args.tolerance, oversampling=args.oversampling, max_theta=args.max_theta
-            ),
-        }
-        if not result["quadrature"]["converged"]:
-            reason = result["quadrature"]["reason"]
-            print(f"spharm-mech: warning: {args.shape}: {reason}", file=sys.stderr)
+    config = MeasureConfig(
+        oversampling=args.oversampling,
+        tolerance=args.tolerance,
+        max_theta=args.max_theta,
+        fixed_grid=args.fixed_grid,
+    )
+    result = measure_shape(args.shape, args.csv, config)
+    quadrature = result["quadrature"]
+    if quadrature["converged"] is False:
+        print(f"spharm-mech: warning: {args.shape}: {quadrature['reason']}", file=sys.stderr)
     if args.json:
         # valid JSON always: null where a value is undefined, never a bare NaN
         def safe(v):
@@ -61,14 +67,17 @@ def _cmd_measure(args: argparse.Namespace) -> int:
 
 
 def _cmd_synthetic(args: argparse.Namespace) -> int:
-    from spharm_mech.io.shp3 import write_shp3
-    from spharm_mech.synthetic.embryo import synthetic_embryo
+    from spharm_mech.stages.shapes import write_synthetic_embryo
 
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
-    embryo = synthetic_embryo(lmax=args.lmax, n_nuclei=args.n_nuclei, seed=args.seed)
-    write_shp3(embryo.shape, out / "embryo.shp3")
-    embryo.nuclei.to_csv(out / "nuclei.csv", index=False, float_format="%.6f")
+    config = SyntheticConfig(
+        lmax=args.lmax,
+        n_nuclei=args.n_nuclei,
+        seed=args.seed,
+        noise=args.gene_noise,
+        point_noise=args.noise,
+    )
+    embryo = write_synthetic_embryo(out / "embryo.shp3", out / "nuclei.csv", config)
     print(
         f"synthetic embryo: {out / 'embryo.shp3'} and {len(embryo.nuclei)} nuclei in "
         f"{out / 'nuclei.csv'}"
@@ -77,10 +86,15 @@ def _cmd_synthetic(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from spharm_mech.io.mesh import export_shape
-    from spharm_mech.io.shp3 import read_shp3
+    from spharm_mech.stages.shapes import export_mesh
 
-    path = export_shape(read_shp3(args.shape), args.output, level=args.level)
+    path = export_mesh(
+        args.shape,
+        args.output,
+        ExportConfig(level=args.level),
+        reference=args.reference,
+        mirror=args.mirror,
+    )
     print(f"mesh: {path}")
     return 0
 
@@ -161,6 +175,21 @@ def _cmd_from_mesh(args: argparse.Namespace) -> int:
 
     result = from_mesh(args.mesh, args.output, config=_config_from_args(args), progress=_progress)
     _report_result(result, args.output)
+    return 0
+
+
+def _cmd_reconstruct(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.shapes import reconstruct_sample
+
+    reconstruct_sample(
+        args.output,
+        _config_from_args(args),
+        points=args.points,
+        genes=args.genes,
+        mesh=args.mesh,
+        shape=args.shape,
+        log=_progress,
+    )
     return 0
 
 
@@ -246,6 +275,8 @@ def _cmd_compare_tracks(args: argparse.Namespace) -> int:
         minutes_per_unit=args.minutes_per_unit,
         **_track_option_kwargs(args),
         transform_path=args.transform,
+        sidecar=args.sidecar,
+        canonical=args.canonical,
         dt_sim=args.dt_sim,
         regions=args.regions,
         max_distance=args.max_distance,
@@ -267,6 +298,8 @@ def _cmd_compare_cells(args: argparse.Namespace) -> int:
         args.cells,
         args.output,
         transform_path=args.transform,
+        sidecar=args.sidecar,
+        canonical=args.canonical,
         scale=args.scale,
         max_distance=args.max_distance,
         n_boot=args.n_boot,
@@ -288,6 +321,7 @@ def _cmd_synthetic_observations(args: argparse.Namespace) -> int:
         n_tracks=args.n_tracks,
         n_cells=args.n_cells,
         noise=args.noise,
+        cell_noise=args.cell_noise,
         seed=args.seed,
         mirror=args.mirror,
     )
@@ -301,15 +335,57 @@ def _cmd_symmetry(args: argparse.Namespace) -> int:
     run_symmetry_study(
         args.shape,
         args.output,
-        config_path=args.config,
-        n_replicates=args.replicates,
+        simulation=args.config,
+        replicates=args.replicates,
         lmax=args.lmax,
         perturbation=args.perturbation,
         symmetric_activity=not args.asymmetric_activity,
         seed=args.seed,
-        log=lambda line: print(line, file=sys.stderr, flush=True),
+        dt=args.dt,
+        log=_to_stderr,
     )
     print(f"symmetry study: {args.output}")
+    return 0
+
+
+def _cmd_plot_scenario(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.scenario import plot_scenario
+
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    activity_png, displacement_png = out / "activity.png", out / "displacement.png"
+    plot_scenario(
+        args.activity,
+        args.final,
+        activity_png,
+        displacement_png,
+        level=args.level,
+        mirror=args.mirror,
+    )
+    print(f"figures: {activity_png}, {displacement_png}")
+    return 0
+
+
+def _cmd_viewer(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.scenario import write_scenario_viewer
+
+    path = write_scenario_viewer(
+        args.reference,
+        args.steps,
+        args.output,
+        level=args.level,
+        mirror=args.mirror,
+        title=args.title,
+    )
+    print(f"viewer: {path}")
+    return 0
+
+
+def _cmd_steps_table(args: argparse.Namespace) -> int:
+    from spharm_mech.stages.scenario import steps_table
+
+    table = steps_table(args.summary, args.output)
+    print(f"steps table: {args.output} ({len(table)} steps)")
     return 0
 
 
@@ -350,6 +426,11 @@ def _add_reference_arguments(p: argparse.ArgumentParser, deformed: str = "deform
     """Positional reference + step, and the mirror setting of the step's simulation."""
     p.add_argument("reference", type=Path, help="undeformed .shp3 (a run's activity.shp3)")
     p.add_argument(deformed, type=Path, help="a simulated step's shape.shp3")
+    _add_mirror_option(p)
+
+
+def _add_mirror_option(p: argparse.ArgumentParser) -> None:
+    """``--mirror/--no-mirror``: the mirror setting of the step's simulation."""
     p.add_argument(
         "--mirror",
         action=argparse.BooleanOptionalAction,
@@ -382,53 +463,88 @@ def _add_track_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``spharm-mech``."""
-    parser = argparse.ArgumentParser(prog="spharm-mech", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"spharm-mech {__version__}")
-    parser.add_argument(
-        "--threads",
-        default=None,
-        help="BLAS/OpenMP threads (default: $SPHARM_MECH_THREADS, else 1: threaded BLAS on "
-        "these small products adds contention, not speed)",
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _add_measure(sub) -> None:
     p = sub.add_parser("measure", help="area, volume and curvature integrals of a .shp3 shape")
     p.add_argument("shape", type=Path)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
+        "--csv",
+        type=Path,
+        default=None,
+        help="also write the measures as a one-row CSV (the workflow's measurements.csv)",
+    )
+    p.add_argument(
         "--oversampling",
         type=float,
-        default=None,
-        help="quadrature nodes per (Lmax+1) in theta of the first grid (default 3)",
+        default=MeasureConfig.oversampling,
+        help="quadrature nodes per (Lmax+1) in theta of the first grid (default: the "
+        "geometry's, 3)",
     )
     p.add_argument(
         "--tolerance",
         type=float,
-        default=1e-10,
+        default=MeasureConfig.tolerance,
         help="relative change between successive grids (doubling the nodes) at which the "
-        "measures count as converged (default 1e-10)",
+        "measures count as converged (default: spharm_mech.surface.geometry.CONVERGENCE_RTOL)",
     )
-    p.add_argument("--max-theta", type=int, default=1024, help="largest theta node count tried")
+    p.add_argument(
+        "--max-theta",
+        type=int,
+        default=MeasureConfig.max_theta,
+        help="largest theta node count tried (default: the geometry's MAX_THETA_NODES)",
+    )
     p.add_argument(
         "--fixed-grid", action="store_true", help="measure on one grid only (no refinement)"
     )
     p.set_defaults(func=_cmd_measure)
 
+
+def _add_synthetic(sub) -> None:
+    d = SyntheticConfig()
     p = sub.add_parser("synthetic", help="write the synthetic embryo (.shp3 + nuclei CSV)")
     p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument("--lmax", type=int, default=36)
-    p.add_argument("--n-nuclei", type=int, default=6000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--lmax", type=int, default=d.lmax)
+    p.add_argument("--n-nuclei", type=int, default=d.n_nuclei)
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument(
+        "--noise",
+        type=float,
+        default=d.point_noise,
+        metavar="SIGMA_UM",
+        help=f"gaussian noise added to each nucleus coordinate, um SD, seeded by --seed "
+        f"(default {d.point_noise:g}: on the true surface)",
+    )
+    p.add_argument(
+        "--gene-noise",
+        type=float,
+        default=d.noise,
+        help=f"SD of the additive noise on nucleus gene values (default {d.noise:g})",
+    )
     p.set_defaults(func=_cmd_synthetic)
 
+
+def _add_export(sub) -> None:
     p = sub.add_parser("export", help="triangulate a shape to VTK/VTU/PLY with per-vertex fields")
     p.add_argument("shape", type=Path)
     p.add_argument("-o", "--output", required=True, type=Path)
-    p.add_argument("--level", type=int, default=5, help="icosphere level (5: 20,480 triangles)")
+    p.add_argument(
+        "--level",
+        type=int,
+        default=ExportConfig.level,
+        help=f"icosphere level (default {ExportConfig.level}: 20,480 triangles)",
+    )
+    p.add_argument(
+        "--reference",
+        type=Path,
+        default=None,
+        help="undeformed .shp3 (a run's activity.shp3): add per-vertex displacement, "
+        "displacement_magnitude, displacement_normal (um)",
+    )
+    _add_mirror_option(p)
     p.set_defaults(func=_cmd_export)
 
+
+def _add_align(sub) -> None:
     p = sub.add_parser("align", help="canonical pose (Brechbuehler, from L=1) and mirror symmetry")
     p.add_argument("shape", type=Path)
     p.add_argument("-o", "--output", required=True, type=Path)
@@ -437,67 +553,66 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mirror", action="store_true", help="impose sagittal mirror symmetry")
     p.set_defaults(func=_cmd_align)
 
-    from spharm_mech.fit.config import ReconstructConfig
 
-    defaults = ReconstructConfig()
+def _add_fit_options(p: argparse.ArgumentParser, *, lmax: bool = True) -> None:
+    d = ReconstructConfig()
+    if lmax:
+        p.add_argument("--lmax", type=int, default=d.lmax, help=f"SH degree (default {d.lmax})")
+    p.add_argument(
+        "--smoothing",
+        type=float,
+        default=d.smoothing,
+        help=f"Tikhonov weight on [L(L+1)]^2 c^2 (default {d.smoothing:g})",
+    )
+    p.add_argument(
+        "--area-iterations",
+        type=int,
+        default=d.area_iterations,
+        help="area-relaxation iterations of the sphere map",
+    )
 
-    def add_fit_options(p: argparse.ArgumentParser, *, lmax: bool = True) -> None:
-        if lmax:
-            p.add_argument(
-                "--lmax",
-                type=int,
-                default=defaults.lmax,
-                help=f"SH degree (default {defaults.lmax})",
-            )
-        p.add_argument(
-            "--smoothing",
-            type=float,
-            default=defaults.smoothing,
-            help=f"Tikhonov weight on [L(L+1)]^2 c^2 (default {defaults.smoothing:g})",
-        )
-        p.add_argument(
-            "--area-iterations",
-            type=int,
-            default=defaults.area_iterations,
-            help="area-relaxation iterations of the sphere map",
-        )
 
-    def add_align_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument(
-            "--ventral-field",
-            default=defaults.ventral_field,
-            help="field orienting d-v (ventral at -z); 'auto' = sna, else twi; 'none' = shape only",
-        )
-        p.add_argument(
-            "--anterior-field",
-            default=defaults.anterior_field,
-            help="field orienting a-p (anterior at -x); 'auto' = Dfd; 'none' = shape only",
-        )
-        p.add_argument("--no-align", action="store_true", help="keep the input frame")
+def _add_align_options(p: argparse.ArgumentParser) -> None:
+    d = ReconstructConfig()
+    p.add_argument(
+        "--ventral-field",
+        default=d.ventral_field,
+        help="field orienting d-v (ventral at -z); 'auto' = sna, else twi; 'none' = shape only",
+    )
+    p.add_argument(
+        "--anterior-field",
+        default=d.anterior_field,
+        help="field orienting a-p (anterior at -x); 'auto' = Dfd; 'none' = shape only",
+    )
+    p.add_argument("--no-align", action="store_true", help="keep the input frame")
 
-    def add_surface_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--genes", type=Path, help="gene table (e.g. BDTNP dge.txt)")
-        p.add_argument(
-            "--surface-method", choices=["rbf", "poisson"], default=defaults.surface_method
-        )
-        p.add_argument(
-            "--target-triangles",
-            type=int,
-            default=defaults.target_triangles,
-            help="triangles of the surfaced mesh",
-        )
-        p.add_argument("--spacing", type=float, help="surfacing grid step, um (default extent/200)")
 
+def _add_surface_options(p: argparse.ArgumentParser) -> None:
+    d = ReconstructConfig()
+    p.add_argument("--genes", type=Path, help="gene table (e.g. BDTNP dge.txt)")
+    p.add_argument("--surface-method", choices=["rbf", "poisson"], default=d.surface_method)
+    p.add_argument(
+        "--target-triangles",
+        type=int,
+        default=d.target_triangles,
+        help="triangles of the surfaced mesh",
+    )
+    p.add_argument("--spacing", type=float, help="surfacing grid step, um (default extent/200)")
+
+
+def _add_from_points(sub) -> None:
     p = sub.add_parser(
         "from-points", help="points (+ genes) -> surface -> sphere map -> SH fit -> canonical pose"
     )
     p.add_argument("points", type=Path, help="CSV/TSV/PLY points or BDTNP geometry.txt (um)")
     p.add_argument("-o", "--output", required=True, type=Path, help="output .shp3")
-    add_surface_options(p)
-    add_fit_options(p)
-    add_align_options(p)
+    _add_surface_options(p)
+    _add_fit_options(p)
+    _add_align_options(p)
     p.set_defaults(func=_cmd_from_points)
 
+
+def _add_from_mesh(sub) -> None:
     p = sub.add_parser(
         "from-mesh", help="mesh -> hole fill/genus-0 check -> sphere map -> SH fit -> pose"
     )
@@ -506,13 +621,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--max-hole-edges",
         type=int,
-        default=defaults.max_hole_edges,
+        default=ReconstructConfig.max_hole_edges,
         help="refuse to close a hole with more boundary edges",
     )
-    add_fit_options(p)
-    add_align_options(p)
+    _add_fit_options(p)
+    _add_align_options(p)
     p.set_defaults(func=_cmd_from_mesh)
 
+
+def _add_reconstruct(sub) -> None:
+    p = sub.add_parser(
+        "reconstruct",
+        help="the workflow's reconstruct stage: points, a mesh or an SH shape -> aligned .shp3",
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--points", type=Path, help="nuclei table / BDTNP geometry.txt / PLY")
+    src.add_argument("--mesh", type=Path, help="triangle mesh (PLY/OBJ/STL/OFF)")
+    src.add_argument(
+        "--shape", type=Path, help="an SH shape (.shp3 [+ .json sidecar]): truncate and align"
+    )
+    p.add_argument("-o", "--output", required=True, type=Path, help="output .shp3")
+    _add_surface_options(p)
+    _add_fit_options(p)
+    _add_align_options(p)
+    p.set_defaults(func=_cmd_reconstruct)
+
+
+def _add_convergence(sub) -> None:
     p = sub.add_parser(
         "convergence", help="percent error of area, volume, distance vs Lmax (CSV + PNG)"
     )
@@ -526,10 +661,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="degrees to fit (default 4 6 ... 36)",
     )
-    add_surface_options(p)
-    add_fit_options(p, lmax=False)
+    _add_surface_options(p)
+    _add_fit_options(p, lmax=False)
     p.set_defaults(func=_cmd_convergence)
 
+
+def _add_plot(sub) -> None:
     p = sub.add_parser("plot", help="angular (theta, phi) maps and 3D views of a shape as PNG")
     p.add_argument("shape", type=Path)
     p.add_argument("-o", "--output", required=True, type=Path, help="output folder")
@@ -539,22 +676,85 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="fields to draw (also mean_curvature, x, y, z); default sna/twi or mean_curvature",
     )
-    p.add_argument("--level", type=int, default=4, help="icosphere level of the 3D view")
+    p.add_argument(
+        "--level", type=int, default=PlotConfig.level, help="icosphere level of the 3D view"
+    )
     p.set_defaults(func=_cmd_plot)
 
+
+def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="gamma-stepped shell mechanics of a canonical shape")
     p.add_argument("shape", type=Path, help="canonical .shp3 with the genes the events need")
     p.add_argument("--config", type=Path, help="simulation YAML (default: the paper's VFI run)")
     p.add_argument("-o", "--output", required=True, type=Path, help="output folder")
     p.set_defaults(func=_cmd_simulate)
 
+
+def _add_steps_table(sub) -> None:
+    p = sub.add_parser("steps-table", help="per gamma step of a run: energies, checks (CSV)")
+    p.add_argument("summary", type=Path, help="a run's summary.json")
+    p.add_argument("-o", "--output", required=True, type=Path, help="output CSV")
+    p.set_defaults(func=_cmd_steps_table)
+
+
+def _add_plot_scenario(sub) -> None:
+    p = sub.add_parser(
+        "plot-scenario", help="a run's activity map(s) and last step coloured by displacement"
+    )
+    p.add_argument("activity", type=Path, help="the run's activity.shp3 (undeformed + maps)")
+    p.add_argument("final", type=Path, help="the last gamma step's shape.shp3")
+    p.add_argument(
+        "-o", "--output", required=True, type=Path, help="folder: activity.png, displacement.png"
+    )
+    p.add_argument(
+        "--level", type=int, default=PlotConfig.level, help="icosphere level of the 3D view"
+    )
+    _add_mirror_option(p)
+    p.set_defaults(func=_cmd_plot_scenario)
+
+
+def _add_viewer(sub) -> None:
+    p = sub.add_parser("viewer", help="interactive 3D viewer of a run (one self-contained HTML)")
+    p.add_argument("reference", type=Path, help="the run's activity.shp3 (undeformed + fields)")
+    p.add_argument("steps", type=Path, nargs="*", help="the gamma steps' shape.shp3, in order")
+    p.add_argument("-o", "--output", required=True, type=Path, help="output .html")
+    p.add_argument("--level", type=int, default=PlotConfig.level, help="icosphere level")
+    p.add_argument("--title", default="", help="page title")
+    _add_mirror_option(p)
+    p.set_defaults(func=_cmd_viewer)
+
+
+def _add_predict(sub) -> None:
+    d = PredictConfig()
     p = sub.add_parser("predict", help="flow, strain and a-p anisotropy of a simulated step")
     _add_reference_arguments(p)
     p.add_argument("-o", "--output", required=True, type=Path)
-    p.add_argument("--dt", type=float, default=10.0, help="minutes per step (velocity = u/dt)")
-    p.add_argument("--level", type=int, default=5, help="icosphere level of the output mesh")
+    p.add_argument(
+        "--dt", type=float, default=d.dt, help=f"minutes per step (velocity = u/dt; {d.dt:g})"
+    )
+    p.add_argument("--level", type=int, default=d.level, help="icosphere level of the output mesh")
     p.set_defaults(func=_cmd_predict)
 
+
+def _add_registration_options(p: argparse.ArgumentParser) -> None:
+    """How observations reach the canonical frame (stages.analysis.observation_transform)."""
+    p.add_argument("--transform", type=Path, default=None, help="JSON rigid transform to canonical")
+    p.add_argument(
+        "--sidecar",
+        type=Path,
+        default=None,
+        help="a shape's .shp3.json: register with the alignment that put its points in the "
+        "canonical frame (as the workflow does for the samples table's files)",
+    )
+    p.add_argument(
+        "--canonical",
+        action="store_true",
+        help="the observations are in the canonical frame already (identity transform)",
+    )
+
+
+def _add_compare_tracks(sub) -> None:
+    d = CompareConfig()
     p = sub.add_parser("compare-tracks", help="simulated flow vs tracked cells, per region")
     _add_reference_arguments(p)
     p.add_argument(
@@ -569,55 +769,78 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--minutes-per-unit",
         type=float,
-        default=None,
+        default=d.minutes_per_unit,
         help="minutes per time unit (or per frame with --frames); --time-scale overrides it",
     )
     _add_track_options(p)
-    p.add_argument("--transform", type=Path, default=None, help="JSON rigid transform to canonical")
-    p.add_argument("--dt-sim", type=float, default=10.0, help="minutes the simulated step spans")
+    _add_registration_options(p)
+    p.add_argument(
+        "--dt-sim",
+        type=float,
+        default=PredictConfig.dt,
+        help="minutes the simulated step spans (the workflow's analysis.dt)",
+    )
     p.add_argument("--regions", type=Path, default=None, help="YAML region definitions")
-    p.add_argument("--max-distance", type=float, default=20.0, help="um from the surface")
-    p.add_argument("--n-boot", type=int, default=200)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-distance", type=float, default=d.max_distance, help="um from the surface")
+    p.add_argument("--n-boot", type=int, default=d.n_boot)
+    p.add_argument("--seed", type=int, default=d.seed)
     p.set_defaults(func=_cmd_compare_tracks)
 
+
+def _add_compare_cells(sub) -> None:
+    d = CompareConfig()
     p = sub.add_parser("compare-cells", help="simulated vs segmented-cell a-p anisotropy")
     _add_reference_arguments(p)
     p.add_argument("cells", type=Path, help="CSV of centroids + semi-axes or covariances")
     p.add_argument("--scale", default=None, help="um per unit of x,y,z (one number or three)")
     p.add_argument("-o", "--output", required=True, type=Path)
-    p.add_argument("--transform", type=Path, default=None)
-    p.add_argument("--max-distance", type=float, default=20.0)
-    p.add_argument("--n-boot", type=int, default=200)
-    p.add_argument("--seed", type=int, default=0)
+    _add_registration_options(p)
+    p.add_argument("--max-distance", type=float, default=d.max_distance)
+    p.add_argument("--n-boot", type=int, default=d.n_boot)
+    p.add_argument("--seed", type=int, default=d.seed)
     p.set_defaults(func=_cmd_compare_cells)
 
+
+def _add_synthetic_observations(sub) -> None:
+    d = ObservationsConfig()
     p = sub.add_parser(
         "synthetic-observations", help="synthetic tracks and cells from a known deformed shape"
     )
     _add_reference_arguments(p, "truth")
     p.add_argument("-o", "--output", required=True, type=Path)
-    p.add_argument("--n-tracks", type=int, default=300)
-    p.add_argument("--n-cells", type=int, default=1000)
-    p.add_argument("--noise", type=float, default=0.5, help="um of position noise")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-tracks", type=int, default=d.n_tracks)
+    p.add_argument("--n-cells", type=int, default=d.n_cells)
+    p.add_argument("--noise", type=float, default=d.noise, help="um of position noise")
+    p.add_argument(
+        "--cell-noise", type=float, default=d.cell_noise, help="relative noise on cell semi-axes"
+    )
+    p.add_argument("--seed", type=int, default=d.seed)
     p.set_defaults(func=_cmd_synthetic_observations)
 
+
+def _add_symmetry(sub) -> None:
+    d = SymmetryConfig()
     p = sub.add_parser("symmetry", help="the Fig. 4 symmetry study (reduced/mirrored outlines)")
     p.add_argument("shape", type=Path, help="canonical .shp3 with gene fields")
     p.add_argument("-o", "--output", required=True, type=Path)
     p.add_argument("--config", type=Path, default=None, help="simulation YAML")
-    p.add_argument("--replicates", type=int, default=6)
-    p.add_argument("--lmax", type=int, default=8)
-    p.add_argument("--perturbation", type=float, default=0.5, help="um, breaks exact symmetry")
+    p.add_argument("--replicates", type=int, default=d.replicates)
+    p.add_argument("--lmax", type=int, default=d.lmax)
+    p.add_argument(
+        "--perturbation", type=float, default=d.perturbation, help="um, breaks exact symmetry"
+    )
     p.add_argument(
         "--asymmetric-activity",
         action="store_true",
+        default=not d.symmetric_activity,
         help="keep the gene-derived map as is (default: a-p symmetrised)",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--dt", type=float, default=PredictConfig.dt, help="minutes per step")
+    p.add_argument("--seed", type=int, default=d.seed)
     p.set_defaults(func=_cmd_symmetry)
 
+
+def _add_inspect(sub) -> None:
     p = sub.add_parser(
         "inspect", help="what the tool sees in an input file (points, genes, mesh, shp3, tracks)"
     )
@@ -633,6 +856,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-scale", help="tracks: minutes per time unit (or per frame)")
     p.set_defaults(func=_cmd_inspect)
 
+
+def _add_bench(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks against in-process baselines, as ratios")
     p.add_argument(
         "--stage",
@@ -651,6 +876,46 @@ def build_parser() -> argparse.ArgumentParser:
         "to FILE, or to standard output without FILE (the lines then go to stderr)",
     )
     p.set_defaults(func=_cmd_bench)
+
+
+#: One function per sub-command, in the order ``--help`` lists them.
+SUBCOMMANDS = (
+    _add_measure,
+    _add_synthetic,
+    _add_export,
+    _add_align,
+    _add_from_points,
+    _add_from_mesh,
+    _add_reconstruct,
+    _add_convergence,
+    _add_plot,
+    _add_simulate,
+    _add_steps_table,
+    _add_plot_scenario,
+    _add_viewer,
+    _add_predict,
+    _add_compare_tracks,
+    _add_compare_cells,
+    _add_synthetic_observations,
+    _add_symmetry,
+    _add_inspect,
+    _add_bench,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``spharm-mech``: one ``_add_<command>`` per sub-command."""
+    parser = argparse.ArgumentParser(prog="spharm-mech", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"spharm-mech {__version__}")
+    parser.add_argument(
+        "--threads",
+        default=None,
+        help="BLAS/OpenMP threads (default: $SPHARM_MECH_THREADS, else 1: threaded BLAS on "
+        "these small products adds contention, not speed)",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in SUBCOMMANDS:
+        add(sub)
     return parser
 
 

@@ -46,7 +46,8 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy import stats
 
-from spharm_mech.analysis.flow import DEFAULT_DT, flow_at, projection_mesh
+from spharm_mech.analysis.config import DEFAULT_DT, DEFAULT_N_BOOT
+from spharm_mech.analysis.flow import flow_at, projection_mesh
 from spharm_mech.analysis.observations import ObservedCells, ObservedFlow
 from spharm_mech.analysis.regions import (
     DEFAULT_REGIONS,
@@ -221,7 +222,7 @@ def flow_metrics(
     obs: NDArray[np.float64],
     normals: NDArray[np.float64],
     *,
-    n_boot: int = 200,
+    n_boot: int = DEFAULT_N_BOOT,
     seed: int = 0,
     min_speed: float = 1e-9,
 ) -> dict[str, tuple[float, float, float]]:
@@ -300,7 +301,7 @@ def compare_flow(
     *,
     dt_sim: float = DEFAULT_DT,
     regions: Sequence[Region] = DEFAULT_REGIONS,
-    n_boot: int = 200,
+    n_boot: int = DEFAULT_N_BOOT,
     seed: int = 0,
     name: str = "flow",
     x_extent: tuple[float, float] | None = None,
@@ -380,7 +381,7 @@ def compare_flow(
 
 # -- anisotropy ---------------------------------------------------------------------------------
 def anisotropy_metrics(
-    sim: NDArray, obs: NDArray, *, n_boot: int = 200, seed: int = 0
+    sim: NDArray, obs: NDArray, *, n_boot: int = DEFAULT_N_BOOT, seed: int = 0
 ) -> dict[str, tuple[float, float, float]]:
     """Correlation and distribution distances of two anisotropy samples (NaNs dropped pairwise).
 
@@ -429,7 +430,7 @@ def compare_anisotropy(
     *,
     regions: Sequence[Region] = DEFAULT_REGIONS,
     extra_regions: Sequence[Region] = (Region("ventral", (0.15, 0.85), (0.0, 30.0)),),
-    n_boot: int = 200,
+    n_boot: int = DEFAULT_N_BOOT,
     seed: int = 0,
     name: str = "anisotropy",
 ) -> AnisotropyComparison:

@@ -20,14 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+# DEFAULT_DT: minutes between the undeformed shape and a simulated step, stated once there
+from spharm_mech.analysis.config import DEFAULT_DT
 from spharm_mech.sh.transform import SHGrid, evaluate_many
 from spharm_mech.surface.registration import distances_to_mesh
 from spharm_mech.surface.rings import ring_triangulation
 from spharm_mech.surface.shape import SHShape, Triangulation
 from spharm_mech.surface.triangulate import angles_to_unit_vectors, unit_vectors_to_angles
 
-#: Default time between the undeformed shape and a simulated step (minutes).
-DEFAULT_DT = 10.0
 #: Points closer than this (rad) to a parameter pole are nudged off it (S_φ = 0 there).
 POLE_EPS = 1e-6
 

@@ -36,6 +36,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from spharm_mech.activity import ActivityEvent, activity_map, ventral_furrow_event
+from spharm_mech.analysis.config import DEFAULT_DT
 from spharm_mech.analysis.flow import flow_at
 from spharm_mech.analysis.indicators import flow_indicators
 from spharm_mech.analysis.observations import ObservedFlow
@@ -118,7 +119,7 @@ def symmetry_study(
     perturbation: float = 0.5,
     perturb_lmax: int = 4,
     symmetric_activity: bool = True,
-    dt: float = 10.0,
+    dt: float = DEFAULT_DT,
     seed: int = 0,
     log: Callable[[str], None] | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:

@@ -47,6 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
+from spharm_mech.analysis.config import DEFAULT_N_BOOT
+
 
 def _poisson_bootstrap_sums(terms: np.ndarray, n_boot: int, seed: int) -> np.ndarray:
     """The previous bootstrap (baseline): sums under Poisson(1) weights, chunked."""
@@ -106,7 +108,7 @@ def _bench_stage_on_files(egg, moved, tracks, n_boot: int, repeats: int) -> tupl
 def bench_compare(
     n_points: int = 100_000,
     lmax: int = 36,
-    n_boot: int = 200,
+    n_boot: int = DEFAULT_N_BOOT,
     *,
     repeats: int = 3,
     baseline: bool = True,

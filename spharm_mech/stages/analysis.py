@@ -8,6 +8,10 @@ Outputs (each function writes into ``out_dir``)::
     compare_cells      metrics.csv (tidy), cells.csv, anisotropy.png, report.json
     make_synthetic     tracks.csv (plain), tracks_trackmate.csv, cells.csv, truth.json
     run_symmetry_study replicates.csv, summary.csv, summary.json, symmetry.png
+                       (+ simulation.yaml when given the mechanics as a mapping)
+
+Parameters and their defaults: :mod:`spharm_mech.analysis.config` (one dataclass per
+workflow block); the workflow scripts and the command line call these functions.
 
 Synthetic inputs are labelled ``synthetic`` in every table, JSON and figure title.
 
@@ -34,15 +38,19 @@ import numpy as np
 import pandas as pd
 
 from spharm_mech.analysis.compare import compare_anisotropy, compare_flow
+from spharm_mech.analysis.config import (
+    CompareConfig,
+    ObservationsConfig,
+    PredictConfig,
+    SymmetryConfig,
+)
 from spharm_mech.analysis.flow import (
-    DEFAULT_DT,
     flow_on_triangulation,
     projection_mesh,
     surface_frame_at,
 )
 from spharm_mech.analysis.indicators import flow_indicators
 from spharm_mech.analysis.observations import (
-    DEFAULT_MAX_DISTANCE,
     attach_to_surface,
     interpolate_on_surface,
     map_cells,
@@ -50,6 +58,7 @@ from spharm_mech.analysis.observations import (
     read_tracks,
     read_transform,
     track_displacements,
+    transform_from_dict,
 )
 from spharm_mech.analysis.reference import read_simulation_pair
 from spharm_mech.analysis.regions import embryo_coordinates, regions_from_config
@@ -61,6 +70,7 @@ from spharm_mech.io.tracks import check_tracks_for_comparison, frame_minutes, tr
 
 if TYPE_CHECKING:
     from spharm_mech.analysis.compare import FlowComparison
+    from spharm_mech.analysis.observations import RigidTransform
     from spharm_mech.analysis.regions import Region
     from spharm_mech.surface.shape import SHShape, Triangulation
 
@@ -91,8 +101,8 @@ def predict_fields(
     deformed_path: PathLike,
     out_dir: PathLike,
     *,
-    dt: float = DEFAULT_DT,
-    level: int = 5,
+    dt: float = PredictConfig.dt,
+    level: int = PredictConfig.level,
     mirror: bool | None = None,
     log: Callable[[str], None] | None = None,
 ) -> dict:
@@ -103,7 +113,9 @@ def predict_fields(
     from the step's sidecar, else inferred;
     :func:`~spharm_mech.analysis.reference.read_simulation_pair`).
 
-    Returns the indicators (:func:`~spharm_mech.analysis.indicators.flow_indicators`).
+    ``dt``, ``level``: :class:`~spharm_mech.analysis.config.PredictConfig` (the
+    workflow's ``analysis`` block). Returns the indicators
+    (:func:`~spharm_mech.analysis.indicators.flow_indicators`).
     """
     from spharm_mech.analysis.plots import figure_anisotropy_map, figure_flow
 
@@ -199,16 +211,18 @@ def compare_tracks(
     tracks_path: PathLike,
     out_dir: PathLike,
     *,
-    t0: float,
-    t1: float,
-    use_frames: bool | None = None,
-    minutes_per_unit: float | None = None,
-    transform_path: PathLike | None = None,
-    dt_sim: float = DEFAULT_DT,
+    t0: float = CompareConfig.t0,
+    t1: float = CompareConfig.t1,
+    use_frames: bool | None = CompareConfig.use_frames,
+    minutes_per_unit: float | None = CompareConfig.minutes_per_unit,
+    transform_path: PathLike | Mapping | None = None,
+    sidecar: PathLike | None = None,
+    canonical: bool = False,
+    dt_sim: float = PredictConfig.dt,
     regions: Sequence[Mapping] | PathLike | None = None,
-    max_distance: float = DEFAULT_MAX_DISTANCE,
-    n_boot: int = 200,
-    seed: int = 0,
+    max_distance: float = CompareConfig.max_distance,
+    n_boot: int = CompareConfig.n_boot,
+    seed: int = CompareConfig.seed,
     figures: bool = True,
     mirror: bool | None = None,
     columns: str | Mapping[str, str] | None = None,
@@ -231,6 +245,11 @@ def compare_tracks(
     :func:`~spharm_mech.io.tracks.read_tracks`: the tracks are in µm and minutes, and
     ``t0``, ``t1`` are minutes (or frames). Unknown or pixel units and 2D tracks (unless
     ``allow_2d``) are refused (:func:`~spharm_mech.io.tracks.check_tracks_for_comparison`).
+
+    The parameters' defaults are :class:`~spharm_mech.analysis.config.CompareConfig`'s
+    (the workflow's ``compare`` block; ``dt_sim`` is ``analysis.dt``). The observations
+    are registered to the canonical frame by :func:`observation_transform`
+    (``transform_path``, ``canonical``, ``sidecar``).
     """
     log = _log(log)
     _check_comparison_parameters(
@@ -263,7 +282,7 @@ def compare_tracks(
                 tracks, str(tracks_path), use_frames=frames, allow_2d=allow_2d
             )
             per_frame = tscale if use_frames and tscale is not None else frame_minutes(tracks)
-            transform = read_transform(transform_path) if transform_path else None
+            transform = observation_transform(transform_path, sidecar, canonical)
         with _timed(timings, "compute"):
             observed = track_displacements(
                 tracks,
@@ -374,10 +393,12 @@ def compare_cells(
     cells_path: PathLike,
     out_dir: PathLike,
     *,
-    transform_path: PathLike | None = None,
-    max_distance: float = DEFAULT_MAX_DISTANCE,
-    n_boot: int = 200,
-    seed: int = 0,
+    transform_path: PathLike | Mapping | None = None,
+    sidecar: PathLike | None = None,
+    canonical: bool = False,
+    max_distance: float = CompareConfig.max_distance,
+    n_boot: int = CompareConfig.n_boot,
+    seed: int = CompareConfig.seed,
     mirror: bool | None = None,
     scale: float | Sequence[float] | str | None = None,
     log: Callable[[str], None] | None = None,
@@ -385,7 +406,8 @@ def compare_cells(
     """Compare simulated a-p anisotropy with segmented cells; returns the tidy metrics table.
 
     ``mirror`` as in :func:`predict_fields`; ``scale``: µm per unit of the cells file
-    (:func:`~spharm_mech.io.cells.read_cells`).
+    (:func:`~spharm_mech.io.cells.read_cells`); the registration and defaults as in
+    :func:`compare_tracks`.
     """
     from spharm_mech.analysis.plots import figure_anisotropy
 
@@ -398,7 +420,7 @@ def compare_cells(
             reference_path, deformed_path, mirror, log
         )
         table, tensors = read_cells(cells_path, scale=scale)
-        transform = read_transform(transform_path) if transform_path else None
+        transform = observation_transform(transform_path, sidecar, canonical)
         cells = map_cells(
             table,
             tensors,
@@ -432,19 +454,20 @@ def make_synthetic(
     truth_path: PathLike,
     out_dir: PathLike,
     *,
-    n_tracks: int = 300,
-    n_cells: int = 1000,
-    noise: float = 0.5,
-    cell_noise: float = 0.05,
-    seed: int = 0,
+    n_tracks: int = ObservationsConfig.n_tracks,
+    n_cells: int = ObservationsConfig.n_cells,
+    noise: float = ObservationsConfig.noise,
+    cell_noise: float = ObservationsConfig.cell_noise,
+    seed: int = ObservationsConfig.seed,
     mirror: bool | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> dict:
     """Synthetic tracks (plain + TrackMate CSV) and cells from a *known* deformed shape.
 
     ``truth_path`` must be a different run from the one the data will be compared
     with (another resolution or parameter set); the tables say ``source = synthetic``.
     The tracks start on the shape the truth's simulation started from (``mirror`` as
-    in :func:`predict_fields`).
+    in :func:`predict_fields`). Defaults: :class:`~spharm_mech.analysis.config.ObservationsConfig`.
     """
     from spharm_mech.analysis.synthetic import (
         synthetic_cells,
@@ -474,6 +497,7 @@ def make_synthetic(
         "times_min": [0.0, 5.0, 10.0],
     }
     _json(out / "truth.json", info)
+    _log(log)(f"synthetic observations from {truth_path}: {info}")
     return info
 
 
@@ -481,34 +505,94 @@ def run_symmetry_study(
     shape_path: PathLike,
     out_dir: PathLike,
     *,
-    config_path: PathLike | None = None,
-    n_replicates: int = 6,
-    lmax: int = 8,
-    perturbation: float = 0.5,
-    symmetric_activity: bool = True,
-    seed: int = 0,
+    simulation: Mapping | PathLike | None = None,
+    replicates: int = SymmetryConfig.replicates,
+    lmax: int = SymmetryConfig.lmax,
+    perturbation: float = SymmetryConfig.perturbation,
+    symmetric_activity: bool = SymmetryConfig.symmetric_activity,
+    seed: int = SymmetryConfig.seed,
+    dt: float = PredictConfig.dt,
     log: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
     """The Fig. 4 study on a canonical ``.shp3`` (with gene fields); returns the summary.
 
-    The config (as for ``simulate``) gives the material, γ steps, solver and the
-    first activity event; without one, coarse constraint meshes (level 4) are used.
+    Parameters
+    ----------
+    shape_path, out_dir : path-like
+        The shape; the folder of ``replicates.csv``, ``summary.csv``, ``summary.json``,
+        ``symmetry.png``.
+    simulation : mapping or path-like, optional
+        The mechanics (as for ``simulate``: material, γ steps, solver and the first
+        activity event): a mapping, also written to ``out_dir/simulation.yaml`` (the
+        exact mechanics of the study, next to its results), or a YAML file; without
+        one, coarse constraint meshes (level 4) are used.
+    replicates, lmax, perturbation, symmetric_activity, seed
+        :class:`~spharm_mech.analysis.config.SymmetryConfig` (the ``symmetry`` block).
+    dt : float
+        Minutes per simulated step (the workflow's ``analysis.dt``).
     """
     from spharm_mech.analysis.symmetry import symmetry_study
-    from spharm_mech.mechanics.config import load_simulation_config
+    from spharm_mech.mechanics.config import load_simulation_config, simulation_from_dict
 
     shape = read_shp3(shape_path)
-    config, events = (None, [None]) if config_path is None else load_simulation_config(config_path)
+    if simulation is None:
+        config, events = None, [None]
+    elif isinstance(simulation, Mapping):
+        import yaml
+
+        config, events = simulation_from_dict(simulation, where="symmetry: simulation")
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "simulation.yaml").write_text(yaml.safe_dump(dict(simulation), sort_keys=False))
+    else:
+        config, events = load_simulation_config(simulation)
     _, summary = symmetry_study(
         shape,
         events[0],
         config,
-        n_replicates,
+        replicates,
         lmax,
         out_dir,
         perturbation=perturbation,
         symmetric_activity=symmetric_activity,
+        dt=dt,
         seed=seed,
         log=log,
     )
     return summary
+
+
+#: The transform of observations made in the canonical frame (``canonical``).
+_IDENTITY = {"rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "translation": [0, 0, 0]}
+
+
+def observation_transform(
+    transform: PathLike | Mapping | None = None,
+    sidecar: PathLike | None = None,
+    canonical: bool = False,
+) -> RigidTransform | None:
+    """The rigid transform taking observations to the canonical frame, in memory.
+
+    In order of precedence: ``transform`` (a JSON file or mapping: ``rotation`` +
+    ``translation`` or a 4×4 ``matrix``); the identity when the observations are in the
+    canonical frame already (``canonical``: the synthetic ones); the ``alignment`` a
+    shape's sidecar (``.shp3.json``) records (``x_canonical = rotation @ x +
+    translation``), so tracks and cells in the points' frame are registered like the
+    points. ``None`` (registration by shape alone) when none applies.
+    """
+    if transform and not isinstance(transform, Mapping):
+        return read_transform(transform)
+    if transform:
+        return transform_from_dict(transform)
+    if canonical:
+        return transform_from_dict(_IDENTITY, "canonical frame")
+    if not sidecar:
+        return None
+    try:
+        alignment = json.loads(Path(sidecar).read_text()).get("alignment")
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"{sidecar}: cannot read the shape's sidecar ({exc})") from None
+    if not alignment or "rotation" not in alignment:
+        return None
+    keep = {k: alignment[k] for k in ("rotation", "translation") if k in alignment}
+    return transform_from_dict(keep, f"{sidecar}: alignment")

@@ -20,6 +20,8 @@ import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
+from spharm_mech.analysis.config import DEFAULT_DT
+
 PathLike = str | os.PathLike
 
 #: Flow read-outs of :func:`spharm_mech.analysis.indicators.flow_indicators` in the table.
@@ -155,7 +157,7 @@ def run_point(
     simulation: Mapping,
     *,
     labels: Mapping[str, object],
-    dt: float = 10.0,
+    dt: float = DEFAULT_DT,
     log: Callable[[str], None] | None = None,
 ) -> list[dict]:
     """Simulate one sweep point and write its table (one row per γ step).

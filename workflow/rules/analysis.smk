@@ -49,8 +49,7 @@ rule predict:
         mem_mb=1500,
         runtime=10,
     params:
-        dt=config["analysis"]["dt"],
-        level=config["analysis"]["level"],
+        analysis=config["analysis"],
         mirror=lambda wildcards: scenario_params(wildcards.scenario)["mirror"],
         version=PACKAGE_VERSION,
     script:
@@ -230,7 +229,13 @@ rule symmetry_study:
         mem_mb=3000,
         runtime=120,
     params:
-        symmetry={k: v for k, v in config["symmetry"].items() if k != "enabled"},
+        # the study's parameters (enabled and scenario choose whether and with what)
+        symmetry={
+            k: v
+            for k, v in config["symmetry"].items()
+            if k not in ("enabled", "scenario")
+        },
+        dt=config["analysis"]["dt"],
         scenario=symmetry_scenario(),
         # the scenario's mechanics, as its simulate job gets them (not its output: the
         # study starts as soon as the shape exists, alongside the simulations)

@@ -1,5 +1,9 @@
 """Plumbing shared by the workflow scripts: threads, logs, one entry for both faces,
-and the whole of the comparison scripts (:func:`comparison_script`).
+and the parameters shared by the comparison scripts.
+
+Each script calls one stage function of :mod:`spharm_mech.stages`, the one the
+``spharm-mech`` command line exposes too (README, "What each face exposes";
+``tests/test_wrappers.py``).
 
 Every script in this folder runs two ways:
 
@@ -149,35 +153,6 @@ def mirror_param(params: dict) -> bool | None:
     return None if value is None else bool(value)
 
 
-@contextlib.contextmanager
-def alignment_transform(sidecar: str | None, out_dir: str, canonical: bool = False):
-    """The rigid transform that put a sample's points in the canonical frame, as a file.
-
-    Read from the shape's sidecar (``alignment``: ``x_canonical = rotation @ x +
-    translation``) so user tracks/cells are registered like the points; the identity
-    for observations already in the canonical frame (``canonical``: the synthetic
-    ones); ``None`` (registration by shape alone) without a sidecar or when the shape
-    was not aligned.
-    """
-    alignment = None
-    if canonical:
-        alignment = {"rotation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "translation": [0, 0, 0]}
-    elif sidecar:
-        alignment = json.loads(Path(sidecar).read_text()).get("alignment")
-    if not alignment or "rotation" not in alignment:
-        yield None
-        return
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / ".transform.json"
-    keep = {k: alignment[k] for k in ("rotation", "translation") if k in alignment}
-    tmp.write_text(json.dumps(keep))
-    try:
-        yield str(tmp)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 #: The optional ``--params`` keys every comparison script understands.
 COMPARISON_PARAMS_HELP = (
     "mirror (true/false: the simulation imposed sagittal mirror symmetry; default: as the "
@@ -187,83 +162,45 @@ COMPARISON_PARAMS_HELP = (
 )
 
 
-def comparison_script(
-    description: str | None,
-    namespace: dict,
-    *,
-    stage: str,
-    observations: tuple[str, str],
-    example: str,
-    keys: tuple[str, ...],
-    extra: Callable[[dict], dict] | None = None,
-    snakemake_extra: Callable[[object], dict] | None = None,
-) -> None:
-    """A script comparing a simulated step with observations, run by hand or by Snakemake.
+def registration_params(params: dict) -> tuple[dict, dict]:
+    """Split a comparison's parameters: (the rest, the stage's registration keywords).
 
-    Parameters
-    ----------
-    description, namespace
-        The script's ``__doc__`` and ``globals()``.
-    stage : str
-        Name of the comparison in :mod:`spharm_mech.stages.analysis`, called as
-        ``stage(reference, deformed, observations, out_dir, transform_path=...,
-        mirror=..., **params[keys], **extra(params), log=...)``; it returns the
-        metrics table, which is logged.
-    observations : (str, str)
-        Name of the observations input (argument and Snakemake ``input``) and its help.
-    example : str
-        A ``--params`` example for the help.
-    keys : tuple of str
-        Parameters passed through as keyword arguments when present.
-    extra : callable, optional
-        Further keyword arguments from the parameters.
-    snakemake_extra : callable, optional
-        Further parameters from the Snakemake object (besides ``params.compare``,
-        ``mirror``, ``canonical`` and the optional ``sidecar`` input).
+    ``mirror``, ``transform``, ``sidecar`` and ``canonical`` become the ``mirror``,
+    ``transform_path``, ``sidecar`` and ``canonical`` arguments of
+    :func:`spharm_mech.stages.analysis.compare_tracks` / ``compare_cells``, which
+    register the observations in memory
+    (:func:`spharm_mech.stages.analysis.observation_transform`).
     """
-    name, help_text = observations
+    rest = dict(params)
+    keywords = {
+        "mirror": mirror_param(rest),
+        "transform_path": rest.pop("transform", None),
+        "sidecar": rest.pop("sidecar", None),
+        "canonical": bool(rest.pop("canonical", False)),
+    }
+    rest.pop("mirror", None)
+    return rest, keywords
 
-    def run(reference: str, deformed: str, observed: str, out_dir: str, params: dict, log):
-        from spharm_mech.stages import analysis
 
-        compare = getattr(analysis, stage)
-        canonical = bool(params.get("canonical", False))
-        with alignment_transform(params.get("sidecar"), out_dir, canonical) as transform:
-            table = compare(
-                reference,
-                deformed,
-                observed,
-                out_dir,
-                transform_path=params.get("transform") or transform,
-                mirror=mirror_param(params),
-                **{k: params[k] for k in keys if k in params},
-                **(extra(params) if extra else {}),
-                log=log,
-            )
-        log(table.to_string())
+def add_comparison_arguments(
+    p: argparse.ArgumentParser, observations: str, help_text: str, example: str
+) -> None:
+    """Positional reference, step and observations file, the output and ``--params``."""
+    p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
+    p.add_argument("deformed", help="a gamma step's shape.shp3")
+    p.add_argument(observations, help=help_text)
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument(
+        "--params",
+        help=f"JSON object or file, e.g. {example}; optional keys: {COMPARISON_PARAMS_HELP}",
+    )
 
-    def add_arguments(p: argparse.ArgumentParser) -> None:
-        p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
-        p.add_argument("deformed", help="a gamma step's shape.shp3")
-        p.add_argument(name, help=help_text)
-        p.add_argument("-o", "--output", required=True, help="output folder")
-        p.add_argument(
-            "--params",
-            help=f"JSON object or file, e.g. {example}; optional keys: {COMPARISON_PARAMS_HELP}",
-        )
 
-    def from_args(a: argparse.Namespace, log) -> None:
-        run(a.reference, a.deformed, getattr(a, name), a.output, load_params(a.params), log)
-
-    def from_snakemake(s, log) -> None:
-        params = {
-            **s.params.compare,
-            "mirror": s.params.mirror,
-            "sidecar": getattr(s.input, "sidecar", None),
-            "canonical": s.params.canonical,
-            **(snakemake_extra(s) if snakemake_extra else {}),
-        }
-        out_dir = str(Path(s.output.metrics).parent)
-        run(s.input.reference, s.input.deformed, getattr(s.input, name), out_dir, params, log)
-
-    run_script(description, add_arguments, from_args, from_snakemake, namespace)
+def snakemake_comparison_params(s) -> dict:
+    """A comparison rule's parameters: its ``compare`` keys, mirror, registration."""
+    return {
+        **s.params.compare,
+        "mirror": s.params.mirror,
+        "sidecar": getattr(s.input, "sidecar", None),
+        "canonical": s.params.canonical,
+    }

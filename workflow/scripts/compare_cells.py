@@ -1,15 +1,45 @@
 """Predicted a-p anisotropy of a simulated step vs segmented cells (centroid + axes CSV).
 
-Writes metrics.csv (tidy), cells.csv, report.json and anisotropy.png into the output folder.
+Calls :func:`spharm_mech.stages.analysis.compare_cells` (``spharm-mech compare-cells``)
+with the rule's ``compare`` keys max_distance, n_boot, seed. Writes metrics.csv (tidy),
+cells.csv, report.json and anisotropy.png into the output folder.
 """
 
-from _common import comparison_script
+from pathlib import Path
 
-comparison_script(
+from _common import (
+    add_comparison_arguments,
+    load_params,
+    registration_params,
+    run_script,
+    snakemake_comparison_params,
+)
+
+
+def run(reference: str, deformed: str, cells: str, out_dir: str, params: dict, log) -> None:
+    from spharm_mech.analysis.config import CELL_COMPARE_KEYS, CompareConfig
+    from spharm_mech.stages.analysis import compare_cells
+    from spharm_mech.stages.config import config_from, given
+
+    rest, registration = registration_params(params)
+    config = given(config_from(CompareConfig, rest, "compare"))
+    keys = {k: config[k] for k in CELL_COMPARE_KEYS}
+    table = compare_cells(reference, deformed, cells, out_dir, **keys, **registration, log=log)
+    log(table.to_string())
+
+
+def _smk(s, log) -> None:
+    out_dir = str(Path(s.output.metrics).parent)
+    params = snakemake_comparison_params(s)
+    run(s.input.reference, s.input.deformed, s.input.cells, out_dir, params, log)
+
+
+run_script(
     __doc__,
+    lambda p: add_comparison_arguments(
+        p, "cells", "cells CSV (centroids + semi-axes or covariance)", '{"max_distance": 20}'
+    ),
+    lambda a, log: run(a.reference, a.deformed, a.cells, a.output, load_params(a.params), log),
+    _smk,
     globals(),
-    stage="compare_cells",
-    observations=("cells", "cells CSV (centroids + semi-axes or covariance)"),
-    example='{"n_boot": 200}',
-    keys=("max_distance", "n_boot", "seed"),
 )

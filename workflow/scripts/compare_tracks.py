@@ -1,31 +1,52 @@
 """Predicted flow of a simulated step vs tracked cells (TrackMate spots or plain CSV).
 
-Writes metrics.csv (tidy, per region), points.csv, report.json and the figures
-(regions, flow, speed_histograms, rose, observed_interpolated) into the output folder.
+Calls :func:`spharm_mech.stages.analysis.compare_tracks` (``spharm-mech compare-tracks``)
+with the rule's ``compare`` block, ``dt`` (``analysis.dt``) and the samples table's
+``tracks_*`` columns. Writes metrics.csv (tidy, per region), points.csv, report.json and
+the figures (regions, flow, speed_histograms, rose, observed_interpolated).
 """
 
-from _common import comparison_script
+from pathlib import Path
 
-comparison_script(
+from _common import (
+    add_comparison_arguments,
+    load_params,
+    registration_params,
+    run_script,
+    snakemake_comparison_params,
+)
+
+#: How to read the tracks file (the samples table's tracks_* columns).
+READ_KEYS = ("columns", "scale", "time_scale", "allow_2d")
+
+
+def run(reference: str, deformed: str, tracks: str, out_dir: str, params: dict, log) -> None:
+    from spharm_mech.analysis.config import CompareConfig
+    from spharm_mech.stages.analysis import compare_tracks
+    from spharm_mech.stages.config import config_from, given
+
+    rest, registration = registration_params(params)
+    read = {k: rest.pop(k) for k in READ_KEYS if k in rest}
+    dt = {"dt_sim": float(rest.pop("dt"))} if "dt" in rest else {}
+    config = config_from(CompareConfig, rest, "compare")
+    table = compare_tracks(
+        reference, deformed, tracks, out_dir, **given(config), **registration, **read, **dt, log=log
+    )
+    log(table.to_string())
+
+
+def _smk(s, log) -> None:
+    params = {**snakemake_comparison_params(s), "dt": s.params.dt, **s.params.tracks}
+    out_dir = str(Path(s.output.metrics).parent)
+    run(s.input.reference, s.input.deformed, s.input.tracks, out_dir, params, log)
+
+
+run_script(
     __doc__,
-    globals(),
-    stage="compare_tracks",
-    observations=("tracks", "tracks CSV (TrackMate spots or track_id,t,x,y,z)"),
-    example='{"t0": 0, "t1": 10}',
-    keys=(
-        "t0",
-        "t1",
-        "use_frames",
-        "minutes_per_unit",
-        "max_distance",
-        "n_boot",
-        "seed",
-        # how to read the tracks file (samples table tracks_* columns)
-        "columns",
-        "scale",
-        "time_scale",
-        "allow_2d",
+    lambda p: add_comparison_arguments(
+        p, "tracks", "tracks CSV (TrackMate spots or track_id,t,x,y,z)", '{"t0": 0, "t1": 10}'
     ),
-    extra=lambda params: {"dt_sim": float(params.get("dt", 10.0))},
-    snakemake_extra=lambda s: {"dt": s.params.dt, **s.params.tracks},
+    lambda a, log: run(a.reference, a.deformed, a.tracks, a.output, load_params(a.params), log),
+    _smk,
+    globals(),
 )

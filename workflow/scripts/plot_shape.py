@@ -1,6 +1,10 @@
-"""Angular (theta, phi) maps and 3D views of a shape, one PNG pair per field."""
+"""Angular (theta, phi) maps and 3D views of a shape, one PNG pair per field.
+
+Calls :func:`spharm_mech.stages.reconstruct.plot_shape` (``spharm-mech plot``)."""
 
 from _common import run_script
+
+from spharm_mech.stages.config import PlotConfig  # import-light: no numpy yet
 
 
 def run(shape: str, outdir: str, fields: list[str], level: int, log=print) -> None:
@@ -17,7 +21,7 @@ def _args(p):
     p.add_argument("shape", help="a .shp3 file")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--field", nargs="+", required=True, help="fields to draw")
-    p.add_argument("--level", type=int, default=4, help="icosphere level of the 3D view")
+    p.add_argument("--level", type=int, default=PlotConfig.level, help="icosphere level (3D view)")
 
 
 def _smk(s, log):

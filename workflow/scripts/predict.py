@@ -1,6 +1,8 @@
 """Predicted fields of a simulated step: flow (displacement / dt) and a-p anisotropy.
 
-Writes fields.csv, indicators.json, flow.png and anisotropy.png into the output folder.
+Calls :func:`spharm_mech.stages.analysis.predict_fields` (``spharm-mech predict``) with
+the rule's ``analysis`` block. Writes fields.csv, indicators.json, flow.png and
+anisotropy.png into the output folder.
 """
 
 from pathlib import Path
@@ -9,17 +11,13 @@ from _common import load_params, mirror_param, run_script
 
 
 def run(reference: str, deformed: str, out_dir: str, params: dict, log=print) -> None:
+    from spharm_mech.analysis.config import PredictConfig
     from spharm_mech.stages.analysis import predict_fields
+    from spharm_mech.stages.config import config_from, given
 
-    predict_fields(
-        reference,
-        deformed,
-        out_dir,
-        dt=float(params.get("dt", 10.0)),
-        level=int(params.get("level", 5)),
-        mirror=mirror_param(params),
-        log=log,
-    )
+    mirror = mirror_param(params)
+    config = config_from(PredictConfig, {k: v for k, v in params.items() if k != "mirror"})
+    predict_fields(reference, deformed, out_dir, **given(config), mirror=mirror, log=log)
 
 
 def _args(p):
@@ -42,7 +40,7 @@ run_script(
         s.input.reference,
         s.input.deformed,
         str(Path(s.output.fields).parent),
-        dict(s.params),
+        {**s.params.analysis, "mirror": s.params.mirror},
         log,
     ),
     globals(),

@@ -1,34 +1,20 @@
-"""Points (+ genes) or a mesh -> surface -> sphere map -> SH fit -> canonical pose (.shp3 + json).
+"""Points (+ genes), a mesh or an SH shape -> aligned SH shape (.shp3 + json).
 
-Calls :func:`spharm_mech.stages.reconstruct.from_points` / ``from_mesh`` with a
-:class:`~spharm_mech.fit.config.ReconstructConfig` built from the params mapping.
+Calls :func:`spharm_mech.stages.shapes.reconstruct_sample` (``spharm-mech reconstruct``)
+with a :class:`~spharm_mech.fit.config.ReconstructConfig` built from the params mapping.
 """
 
 from _common import load_params, run_script
 
 
-def run(
-    output: str, params: dict, *, points=None, genes=None, mesh=None, shape=None, log=print
-) -> None:
+def run(output: str, params: dict, inputs: dict, log=print) -> None:
     from spharm_mech.fit.config import ReconstructConfig
-    from spharm_mech.stages.reconstruct import from_mesh, from_points
+    from spharm_mech.stages.config import config_from
+    from spharm_mech.stages.shapes import reconstruct_sample
 
-    config = ReconstructConfig(**params)
-    if shape:  # an existing SH shape: truncate to lmax and align only
-        from spharm_mech.stages.from_shape import from_shape
-
-        m = from_shape(shape, output, config=config, progress=log).measure()
-        log(f"shape {output}: L={m['lmax']}, area {m['area']:.6g} um^2, volume {m['volume']:.6g}")
-        return
-    if mesh:
-        result = from_mesh(mesh, output, config=config, progress=log)
-    else:
-        result = from_points(points, output, genes=genes or None, config=config, progress=log)
-    m = result.shape.measure()
-    log(
-        f"shape {output}: L={m['lmax']}, fields {m['fields']}, area {m['area']:.6g} um^2, "
-        f"volume {m['volume']:.6g} um^3, {result.timings.get('total', 0):.1f} s"
-    )
+    config = config_from(ReconstructConfig, params, "reconstruct")
+    sources = {k: inputs.get(k) for k in ("points", "genes", "mesh", "shape")}
+    reconstruct_sample(output, config, **sources, log=log)
 
 
 def _args(p):
@@ -41,31 +27,10 @@ def _args(p):
     p.add_argument("--params", help="JSON object of ReconstructConfig keys (default: its defaults)")
 
 
-def _smk(s, log):
-    inputs = dict(s.input.items())
-    run(
-        s.output.shape,
-        dict(s.params.reconstruct),
-        points=inputs.get("points"),
-        genes=inputs.get("genes"),
-        mesh=inputs.get("mesh"),
-        shape=inputs.get("shape"),
-        log=log,
-    )
-
-
 run_script(
     __doc__,
     _args,
-    lambda a, log: run(
-        a.output,
-        load_params(a.params),
-        points=a.points,
-        genes=a.genes,
-        mesh=a.mesh,
-        shape=a.shape,
-        log=log,
-    ),
-    _smk,
+    lambda a, log: run(a.output, load_params(a.params), vars(a), log),
+    lambda s, log: run(s.output.shape, dict(s.params.reconstruct), dict(s.input.items()), log),
     globals(),
 )

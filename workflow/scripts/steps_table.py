@@ -1,31 +1,14 @@
-"""Per-gamma-step metrics of a scenario (energies, volume error, membrane, checks) as CSV."""
+"""Per-gamma-step metrics of a scenario (energies, volume error, membrane, checks) as CSV.
+
+Calls :func:`spharm_mech.stages.scenario.steps_table` (``spharm-mech steps-table``)."""
 
 from _common import run_script
 
 
 def run(summary: str, table: str, log=print) -> None:
-    import json
+    from spharm_mech.stages.scenario import steps_table
 
-    import pandas as pd
-
-    data = json.loads(open(summary).read())
-    rows = []
-    for step in data["steps"]:
-        row = {"step": step["folder"], "gamma": step["gamma"]}
-        row.update({f"energy_{k}": v for k, v in step["energy"].items()})
-        for key in (
-            "volume_error",
-            "max_membrane_penetration",
-            "self_intersecting",
-            "evaluations",
-            "termination",
-            "converged",
-            "wall_time",
-        ):
-            row[key] = step.get(key)
-        rows.append(row)
-    pd.DataFrame(rows).to_csv(table, index=False, float_format="%.8g")
-    log(f"{len(rows)} steps from {summary} -> {table}")
+    steps_table(summary, table, log=log)
 
 
 def _args(p):

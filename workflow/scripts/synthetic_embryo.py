@@ -1,25 +1,19 @@
 """Write the embedded synthetic embryo: the true shape (.shp3 + sidecar) and its nuclei CSV.
 
-The same as ``spharm-mech synthetic`` (plus the gene-noise option); the nuclei
-are the workflow's input to from-points, the shape is the truth to compare with.
+Calls :func:`spharm_mech.stages.shapes.write_synthetic_embryo` (``spharm-mech synthetic``)
+with the rule's ``synthetic`` block; the nuclei are the workflow's input to from-points,
+the shape is the truth to compare with.
 """
 
 from _common import load_params, run_script
 
 
 def run(shape: str, nuclei: str, params: dict, log=print) -> None:
-    from spharm_mech.io.shp3 import write_shp3
-    from spharm_mech.synthetic.embryo import synthetic_embryo
+    from spharm_mech.stages.config import SyntheticConfig, config_from
+    from spharm_mech.stages.shapes import write_synthetic_embryo
 
-    embryo = synthetic_embryo(
-        lmax=int(params.get("lmax", 36)),
-        n_nuclei=int(params.get("n_nuclei", 6000)),
-        seed=int(params.get("seed", 0)),
-        noise=float(params.get("noise", 0.03)),
-    )
-    write_shp3(embryo.shape, shape)
-    embryo.nuclei.to_csv(nuclei, index=False, float_format="%.6f")
-    log(f"synthetic embryo {params}: {shape}, {len(embryo.nuclei)} nuclei in {nuclei}")
+    config = config_from(SyntheticConfig, params, "synthetic")
+    write_synthetic_embryo(shape, nuclei, config, log=log)
 
 
 def _args(p):

@@ -1,22 +1,25 @@
 """Synthetic tracks (plain + TrackMate CSV) and cells from a known deformed shape.
 
-The truth must be a different run from the one the observations are compared with;
-every output says source = synthetic.
+Calls :func:`spharm_mech.stages.analysis.make_synthetic`
+(``spharm-mech synthetic-observations``) with the rule's ``observations`` block. The truth
+must be a different run from the one the observations are compared with; every output
+says source = synthetic.
 """
 
 from pathlib import Path
 
 from _common import load_params, mirror_param, run_script
 
-KEYS = ("n_tracks", "n_cells", "noise", "cell_noise", "seed")
-
 
 def run(reference: str, truth: str, out_dir: str, params: dict, log=print) -> None:
+    from spharm_mech.analysis.config import ObservationsConfig
     from spharm_mech.stages.analysis import make_synthetic
+    from spharm_mech.stages.config import config_from, given
 
-    kwargs = {k: params[k] for k in KEYS if k in params}
-    info = make_synthetic(reference, truth, out_dir, mirror=mirror_param(params), **kwargs)
-    log(f"synthetic observations from {truth}: {info}")
+    mirror = mirror_param(params)
+    rest = {k: v for k, v in params.items() if k != "mirror"}
+    config = config_from(ObservationsConfig, rest, "observations")
+    make_synthetic(reference, truth, out_dir, **given(config), mirror=mirror, log=log)
 
 
 def _args(p):
