@@ -1,0 +1,276 @@
+"""One wrapper per stage under both faces: each rule's script calls one function of
+spharm_mech.stages, the one a ``spharm-mech`` sub-command calls too, and both faces give
+the same files (README, "What each face exposes").
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from spharm_mech.conventions import coefficient_index
+from spharm_mech.io.shp3 import write_shp3
+from spharm_mech.surface.shape import SHShape
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "workflow" / "scripts"
+CLI = ROOT / "spharm_mech" / "cli.py"
+CONFIG_MODULE = "spharm_mech.stages.config"  # parameter dataclasses, not stage functions
+
+#: Scripts that do not (yet) call a stage function the command line exposes, and why.
+KNOWN_GAPS = {
+    "sweep_point": "the sweep point's stage (stages.sweep.run_point) has no sub-command yet",
+    "sweep_gather": "gathers with spharm_mech.analysis.sweep directly (no stage function yet)",
+}
+
+
+def rule_scripts() -> dict[str, set[str]]:
+    """Script name -> the rules that run it (from ``script:`` in workflow/rules/*.smk)."""
+    out: dict[str, set[str]] = {}
+    for smk in sorted((ROOT / "workflow" / "rules").glob("*.smk")):
+        rule = None
+        for line in smk.read_text().splitlines():
+            m = re.match(r"\s*rule\s*(\w*)\s*:", line) or re.match(r"\s+f?\"(simulate_)", line)
+            if m:
+                rule = m.group(1) or "(unnamed)"
+            m = re.search(r"\"\.\./scripts/(\w+)\.py\"", line)
+            if m:
+                out.setdefault(m.group(1), set()).add(f"{smk.name}:{rule}")
+    return out
+
+
+def stage_calls(path: Path) -> list[tuple[str, str]]:
+    """``(module, function)`` of every call, in ``path``, of a name imported from
+    ``spharm_mech.stages.<module>`` (the parameter dataclasses of stages.config excepted)."""
+    tree = ast.parse(path.read_text())
+    imported = {}
+    for node in ast.walk(tree):
+        module = node.module if isinstance(node, ast.ImportFrom) else None
+        if (module or "").startswith("spharm_mech.stages.") and module != CONFIG_MODULE:
+            for alias in node.names:
+                imported[alias.asname or alias.name] = (module, alias.name)
+    calls = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            if node.func.id in imported:
+                calls.append(imported[node.func.id])
+    return calls
+
+
+def test_every_rule_runs_a_script_that_exists():
+    scripts = rule_scripts()
+    assert len(scripts) >= 15, scripts
+    missing = [name for name in scripts if not (SCRIPTS / f"{name}.py").is_file()]
+    assert not missing
+
+
+@pytest.mark.parametrize("name", sorted(rule_scripts()))
+def test_each_rule_script_calls_exactly_one_stage_function_the_cli_calls_too(name):
+    calls = stage_calls(SCRIPTS / f"{name}.py")
+    cli = set(stage_calls(CLI))
+    if name in KNOWN_GAPS:
+        # still a gap? (when it is closed, drop it from KNOWN_GAPS)
+        assert len(calls) != 1 or calls[0] not in cli, f"{name}: no longer a gap"
+        return
+    assert len(calls) == 1, f"{name}.py calls {calls}"
+    assert calls[0] in cli, f"{name}.py calls {calls[0]}, which no spharm-mech sub-command calls"
+
+
+def dispatch_by_name(source: str) -> list[str]:
+    """Modules imported from spharm_mech whose members ``source`` looks up with getattr."""
+    tree = ast.parse(source)
+    modules = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("spharm_mech"):
+            modules.update(alias.asname or alias.name for alias in node.names)
+        elif isinstance(node, ast.Import):
+            modules.update(a.asname or a.name for a in node.names if a.name.startswith("spharm"))
+    return [
+        node.args[0].id
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id == "getattr"
+        and node.args
+        and isinstance(node.args[0], ast.Name)
+        and node.args[0].id in modules
+    ]
+
+
+def test_scripts_call_stage_functions_directly_not_by_name():
+    for path in SCRIPTS.glob("*.py"):
+        assert not dispatch_by_name(path.read_text()), path.name
+    # what it refuses: the dispatch the comparison scripts had
+    old = "def run():\n    from spharm_mech.stages import analysis\n    getattr(analysis, name)()"
+    assert dispatch_by_name(old) == ["analysis"]
+
+
+def logic_lines(path: Path) -> int:
+    """Lines of a script that are not blank, comments or docstrings."""
+    tree = ast.parse(path.read_text())
+    doc_lines = set()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.Expr):
+            value = body[0].value
+            if isinstance(value, ast.Constant) and isinstance(value.value, str):
+                doc_lines.update(range(body[0].lineno, body[0].end_lineno + 1))
+    lines = path.read_text().splitlines()
+    return sum(
+        1
+        for i, line in enumerate(lines, 1)
+        if line.strip() and not line.strip().startswith("#") and i not in doc_lines
+    )
+
+
+@pytest.mark.parametrize("name", sorted(set(rule_scripts()) - set(KNOWN_GAPS) - {"simulate"}))
+def test_rule_scripts_are_short(name):
+    # the argument definitions of the by-hand face included
+    assert logic_lines(SCRIPTS / f"{name}.py") <= 45, name
+
+
+def test_the_logic_line_count_skips_docstrings_and_comments(tmp_path):
+    path = tmp_path / "s.py"
+    path.write_text('"""doc\n\nmore"""\n\n# note\nx = 1\n\n\ndef f():\n    """d"""\n    return x\n')
+    assert logic_lines(path) == 3
+
+
+def test_the_rule_parser_finds_named_and_generated_rules():
+    scripts = rule_scripts()
+    assert "reconstruct.smk:reconstruct_shape" in scripts["reconstruct"]
+    assert any("simulate" in rule for rule in scripts["simulate"])
+    assert scripts["export_mesh"] >= {"export.smk:export_shape", "export.smk:export_step"}
+
+
+# -- both faces write the same files -------------------------------------------------------
+def sphere(radius: float, lmax: int = 3) -> SHShape:
+    """x = r sinθ cosφ, y = r sinθ sinφ, z = r cosθ: degree 1 (4π: coefficient r/√3)."""
+    co = np.zeros(((lmax + 1) ** 2, 3))
+    co[coefficient_index(1, 1), 0] = radius / np.sqrt(3.0)
+    co[coefficient_index(1, -1), 1] = radius / np.sqrt(3.0)
+    co[coefficient_index(1, 0), 2] = radius / np.sqrt(3.0)
+    return SHShape(co)
+
+
+def cli(*args) -> subprocess.CompletedProcess:
+    res = subprocess.run(
+        [sys.executable, "-m", "spharm_mech.cli", *map(str, args)], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr
+    return res
+
+
+def script(name: str, *args) -> subprocess.CompletedProcess:
+    res = subprocess.run(
+        [sys.executable, SCRIPTS / f"{name}.py", *map(str, args)], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr
+    return res
+
+
+@pytest.fixture(scope="module")
+def inflated(tmp_path_factory):
+    """A sphere of radius 10 µm and the same material points inflated to 12 µm."""
+    tmp = tmp_path_factory.mktemp("inflated")
+    return write_shp3(sphere(10.0), tmp / "ref.shp3"), write_shp3(sphere(12.0), tmp / "def.shp3")
+
+
+def test_export_writes_the_displacement_like_the_workflow(inflated, tmp_path):
+    import meshio
+
+    ref, deformed = inflated
+    cli("export", deformed, "-o", tmp_path / "cli.vtk", "--level", 2, "--reference", ref,
+        "--no-mirror")
+    script("export_mesh", deformed, "-o", tmp_path / "wf.vtk", "--level", 2, "--reference", ref,
+           "--no-mirror")
+    assert (tmp_path / "cli.vtk").read_bytes() == (tmp_path / "wf.vtk").read_bytes()
+    data = meshio.read(tmp_path / "cli.vtk").point_data
+    # every material point moved 2 µm outward
+    np.testing.assert_allclose(data["displacement_normal"], 2.0, atol=1e-9)
+    np.testing.assert_allclose(data["displacement_magnitude"], 2.0, atol=1e-9)
+
+
+def test_measure_csv_is_the_workflow_table(inflated, tmp_path):
+    ref, _ = inflated
+    cli("measure", ref, "--csv", tmp_path / "cli.csv")
+    script("measure", ref, "-o", tmp_path / "wf.csv")
+    assert (tmp_path / "cli.csv").read_text() == (tmp_path / "wf.csv").read_text()
+    row = pd.read_csv(tmp_path / "cli.csv").iloc[0]
+    assert row["area"] == pytest.approx(4 * np.pi * 100, rel=1e-10)
+    assert row["volume"] == pytest.approx(4 / 3 * np.pi * 1000, rel=1e-10)
+
+
+def test_steps_table_from_a_hand_written_summary(tmp_path):
+    summary = {
+        "steps": [
+            {"folder": "step00_gamma2", "gamma": 2.0, "energy": {"total": 1.5, "bending": 1.0},
+             "volume_error": 1e-9, "evaluations": 12, "converged": True},
+            {"folder": "step01_gamma20", "gamma": 20.0, "energy": {"total": 7.25, "bending": 5.0},
+             "volume_error": 2e-9, "evaluations": 40, "converged": False},
+        ]
+    }
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    cli("steps-table", tmp_path / "summary.json", "-o", tmp_path / "cli.csv")
+    script("steps_table", tmp_path / "summary.json", "-o", tmp_path / "wf.csv")
+    assert (tmp_path / "cli.csv").read_text() == (tmp_path / "wf.csv").read_text()
+    table = pd.read_csv(tmp_path / "cli.csv")
+    assert list(table["step"]) == ["step00_gamma2", "step01_gamma20"]
+    assert list(table["energy_total"]) == [1.5, 7.25]
+    assert list(table["evaluations"]) == [12, 40] and list(table["converged"]) == [True, False]
+    assert table["max_membrane_penetration"].isna().all()  # not recorded: empty
+
+
+def test_synthetic_noise_moves_the_points_by_sigma_and_is_seeded(tmp_path):
+    args = ("--lmax", 8, "--n-nuclei", 400)
+    cli("synthetic", "-o", tmp_path / "clean", *args)
+    cli("synthetic", "-o", tmp_path / "noisy", *args, "--noise", 0.5)
+    cli("synthetic", "-o", tmp_path / "again", *args, "--noise", 0.5)
+    clean, noisy = (pd.read_csv(tmp_path / n / "nuclei.csv") for n in ("clean", "noisy"))
+    assert (tmp_path / "noisy" / "nuclei.csv").read_text() == (
+        tmp_path / "again" / "nuclei.csv"
+    ).read_text()
+    d = (noisy[["x", "y", "z"]] - clean[["x", "y", "z"]]).to_numpy()
+    # ~1,200 gaussian draws of SD 0.5: the sample SD within 10 % (>5 standard errors)
+    assert d.std() == pytest.approx(0.5, rel=0.1) and abs(d.mean()) < 0.05
+    genes = [c for c in clean.columns if c not in "xyz"]
+    assert genes and clean[genes].equals(noisy[genes])  # only the positions change
+    assert (tmp_path / "clean" / "embryo.shp3").read_bytes() == (
+        tmp_path / "noisy" / "embryo.shp3"
+    ).read_bytes()
+
+
+def test_synthetic_without_noise_equals_the_workflow_script(tmp_path):
+    cli("synthetic", "-o", tmp_path, "--lmax", 8, "--n-nuclei", 300)
+    params = json.dumps({"lmax": 8, "n_nuclei": 300})
+    script("synthetic_embryo", "--shape", tmp_path / "wf.shp3", "--nuclei", tmp_path / "wf.csv",
+           "--params", params)
+    assert (tmp_path / "nuclei.csv").read_text() == (tmp_path / "wf.csv").read_text()
+
+
+def test_a_negative_noise_is_one_line(tmp_path):
+    res = subprocess.run(
+        [sys.executable, "-m", "spharm_mech.cli", "synthetic", "-o", tmp_path, "--noise", "-1"],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 2 and res.stderr.startswith("spharm-mech: error: point_noise")
+
+
+def test_an_unknown_params_key_names_the_block(inflated, tmp_path):
+    ref, deformed = inflated
+    res = subprocess.run(
+        [sys.executable, SCRIPTS / "predict.py", ref, deformed, "-o", tmp_path,
+         "--params", json.dumps({"dt": 5, "levle": 3})],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 2
+    assert "unknown keys ['levle']" in res.stderr and "Traceback" not in res.stderr
