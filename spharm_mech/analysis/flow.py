@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 # DEFAULT_DT: minutes between the undeformed shape and a simulated step, stated once there
 from spharm_mech.analysis.config import DEFAULT_DT
 from spharm_mech.sh.transform import SHGrid, evaluate_many
+from spharm_mech.surface.geometry import SurfaceGeometry
 from spharm_mech.surface.registration import distances_to_mesh
 from spharm_mech.surface.rings import ring_triangulation
 from spharm_mech.surface.shape import SHShape, Triangulation
@@ -105,6 +106,36 @@ def _pad(coeffs: NDArray, n: int) -> NDArray:
     if coeffs.shape[0] >= n:
         return coeffs[:n] if coeffs.shape[0] > n else coeffs
     return np.concatenate([coeffs, np.zeros((n - coeffs.shape[0], 3))])
+
+
+def pair_on_grid(
+    reference: SHShape | NDArray, deformed: SHShape | NDArray, grid: SHGrid | None = None
+) -> tuple[NDArray[np.float64], SHGrid, SurfaceGeometry]:
+    """A reference/deformed pair at one degree, with the reference's geometry on a grid.
+
+    Both series are zero-padded to the larger degree (a shape of lower degree is the same
+    surface), so the deformed surface is synthesised on the reference's grid.
+
+    Parameters
+    ----------
+    reference, deformed : SHShape or ((L+1)², 3) float
+        Undeformed and deformed outline (µm), same material parameterisation.
+    grid : SHGrid, optional
+        Default: the padded reference's default grid.
+
+    Returns
+    -------
+    deformed : (n, 3) float
+        The deformed coefficients at the common degree.
+    grid : SHGrid
+    geometry : SurfaceGeometry
+        The reference's on ``grid``.
+    """
+    ref, dfm = _coeffs(reference), _coeffs(deformed)
+    n = max(ref.shape[0], dfm.shape[0])
+    shape = SHShape(_pad(ref, n))
+    grid = grid or shape.grid()
+    return _pad(dfm, n), grid, shape.geometry(grid)
 
 
 def _orientation(coeffs: NDArray) -> int:
@@ -230,12 +261,7 @@ def flow_on_grid(
     FlowField
         Arrays ``(nθ, nφ[, 3])``.
     """
-    ref, dfm = _coeffs(reference), _coeffs(deformed)
-    n = max(ref.shape[0], dfm.shape[0])
-    ref, dfm = _pad(ref, n), _pad(dfm, n)
-    shape = SHShape(ref)
-    grid = grid or shape.grid()
-    geo = shape.geometry(grid)
+    dfm, grid, geo = pair_on_grid(reference, deformed, grid)
     moved = grid.synthesize(dfm)
     theta, phi = grid.mesh()
     return FlowField(theta, phi, geo.position, geo.normal, moved - geo.position, dt)

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from spharm_mech.analysis.flow import POLE_EPS, _coeffs, _pad
+from spharm_mech.analysis.flow import POLE_EPS, _coeffs, pair_on_grid
 from spharm_mech.sh.transform import SHGrid, evaluate_many
 from spharm_mech.surface.shape import SHShape
 
@@ -144,12 +144,7 @@ def strain_on_grid(
     reference: SHShape | NDArray, deformed: SHShape | NDArray, grid: SHGrid | None = None
 ) -> Strain:
     """Strain on a quadrature grid (default: the reference's default grid); ``(nθ, nφ)``."""
-    ref, dfm = _coeffs(reference), _coeffs(deformed)
-    n = max(ref.shape[0], dfm.shape[0])
-    ref, dfm = _pad(ref, n), _pad(dfm, n)
-    shape = SHShape(ref)
-    grid = grid or shape.grid()
-    geo = shape.geometry(grid)
+    dfm, grid, geo = pair_on_grid(reference, deformed, grid)
     d = grid.synthesize_many(dfm, ("theta", "phi"))
     return deformation_gradient(geo.s_theta, geo.s_phi, d["theta"], d["phi"], geo.orientation)
 
