@@ -134,7 +134,7 @@ def logic_lines(path: Path) -> int:
 @pytest.mark.parametrize("name", sorted(set(rule_scripts()) - set(KNOWN_GAPS) - {"simulate"}))
 def test_rule_scripts_are_short(name):
     # the argument definitions of the by-hand face included
-    assert logic_lines(SCRIPTS / f"{name}.py") <= 45, name
+    assert logic_lines(SCRIPTS / f"{name}.py") <= 40, name
 
 
 def test_the_logic_line_count_skips_docstrings_and_comments(tmp_path):
