@@ -1,8 +1,9 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >-
   spharm-mech workflow configuration (config/config.yaml, documented in config/README.md).
-  Defaults are those of the package's dataclasses (ReconstructConfig, SimulationConfig,
-  Material, SolverSettings); tests/test_workflow_config.py checks that they agree.
+  Defaults are those of the package's dataclasses, one per block (spharm_mech.stages.config
+  CONFIG_BLOCKS; SimulationConfig, Material, SolverSettings); tests/test_defaults_once.py
+  and tests/test_workflow_config.py check that they agree.
   Unknown keys are errors (additionalProperties: false) so a typo cannot pass silently.
 type: object
 additionalProperties: false
