@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spharm_mech.surface.mesh import FloatArray, IntArray, face_areas
+from spharm_mech.surface.mesh import FloatArray, IntArray, face_areas, signed_volumes, vertex_areas
 
 from ._geometry import corner_angles, solid_angles
 
@@ -93,11 +93,10 @@ def map_quality(verts: FloatArray, faces: IntArray, sphere_xyz: FloatArray) -> d
     faces = np.asarray(faces, dtype=np.int64)
     sphere = np.asarray(sphere_xyz, dtype=float)
     sphere = sphere / np.linalg.norm(sphere, axis=1, keepdims=True)
-    a, b, c = (sphere[faces[:, k]] for k in range(3))
-    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    det = signed_volumes(sphere, faces)
     omega = solid_angles(sphere, faces)
     area = face_areas(verts, faces)
-    m = np.bincount(faces.ravel(), weights=np.repeat(area, 3), minlength=len(verts))
+    m = vertex_areas(verts, faces)
     m /= m.sum()
 
     share_mesh = area / area.sum()
