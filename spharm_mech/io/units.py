@@ -49,9 +49,8 @@ TIME_UNITS: dict[str, float] = {
     "hour": 60.0,
     "hours": 60.0,
 }
-#: Names that mean "no physical unit": image pixels or frames.
+#: Names that mean "no physical length": image pixels or voxels.
 PIXEL_NAMES = frozenset({"pixel", "pixels", "px", "pix", "voxel", "voxels"})
-FRAME_NAMES = frozenset({"frame", "frames", "timepoint", "timepoints"})
 
 #: Longest side (µm) of a plausible embryo; outside this a warning suggests other units.
 EMBRYO_EXTENT_UM = (20.0, 1500.0)
@@ -81,12 +80,6 @@ def is_pixel_unit(unit: str | None) -> bool:
     """True for pixel/voxel names."""
     s = clean_unit(unit)
     return s is not None and s.lower() in PIXEL_NAMES
-
-
-def is_frame_unit(unit: str | None) -> bool:
-    """True for frame/time-point names."""
-    s = clean_unit(unit)
-    return s is not None and s.lower() in FRAME_NAMES
 
 
 def extent_warning(longest: float, what: str = "coordinates") -> str | None:

@@ -25,11 +25,6 @@ class RigidTransform:
         """Transform ``(N, 3)`` points."""
         return points @ self.matrix.T + self.translation
 
-    @property
-    def is_reflection(self) -> bool:
-        """True if the transform mirrors (det = −1)."""
-        return bool(np.linalg.det(self.matrix) < 0)
-
 
 def _best_orthogonal(source: NDArray, target: NDArray, allow_reflection: bool) -> RigidTransform:
     """Least-squares orthogonal map + translation source → target (Kabsch)."""
