@@ -29,10 +29,7 @@ from __future__ import annotations
 
 import os
 import re
-import warnings
-import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -41,163 +38,26 @@ import pandas as pd
 from spharm_mech.errors import InputError
 from spharm_mech.io import units as U
 
+# options and warnings (track_options.py) and the XML readers (trackmate_xml.py) are
+# imported here so every reader name stays importable from spharm_mech.io.tracks
+from spharm_mech.io.track_options import (
+    ROLES,
+    ObservationWarning,
+    TrackOptions,
+    _warn,
+    parse_columns,
+    parse_scale,
+    parse_time_scale,
+    track_options,
+)
+from spharm_mech.io.trackmate_xml import _is_xml, _read_xml
+
 PathLike = str | os.PathLike
 
 TRACKMATE_COLUMNS = ("TRACK_ID", "POSITION_X", "POSITION_Y", "POSITION_Z")
 PLAIN_COLUMNS = ("track_id", "t", "x", "y", "z")
-#: Roles a column mapping can name (``track`` may also be spelled ``track_id``, ``t`` ``time``).
-ROLES = ("track", "t", "frame", "x", "y", "z")
-_ROLE_ALIASES = {"track_id": "track", "id": "track", "time": "t"}
 #: Our table's column for each role.
 _OUT = {"track": "track_id", "t": "t", "frame": "frame", "x": "x", "y": "y", "z": "z"}
-
-
-class ObservationWarning(UserWarning):
-    """Something about the observations was unusual but could be handled (with a count)."""
-
-
-def _warn(message: str, log: Callable[[str], None] | None) -> None:
-    warnings.warn(message, ObservationWarning, stacklevel=3)
-    if log is not None:
-        log(f"warning: {message}")
-
-
-# -- options ------------------------------------------------------------------------------
-@dataclass
-class TrackOptions:
-    """How to read a tracks table that is not self-describing.
-
-    Attributes
-    ----------
-    columns : dict of str to str, optional
-        Role (``track, t, frame, x, y, z``) → the file's column.
-    scale : (3,) float, optional
-        µm per unit of x, y, z (overrides the file's stated unit).
-    time_scale : float, optional
-        Minutes per unit of the time column, or per frame when there is no time column.
-    allow_2d : bool
-        Accept 2D tracks for a comparison with a 3D surface.
-    """
-
-    columns: dict[str, str] | None = None
-    scale: tuple[float, float, float] | None = None
-    time_scale: float | None = None
-    allow_2d: bool = False
-
-
-def parse_columns(text: str | Mapping[str, str] | None, where: str = "--columns") -> dict | None:
-    """``"track=cell,t=time,x=X"`` (or a mapping) → ``{"track": "cell", …}``; None stays None."""
-    if text is None or (isinstance(text, str) and not text.strip()):
-        return None
-    if isinstance(text, Mapping):
-        items = [(str(k), str(v)) for k, v in text.items()]
-    else:
-        items = []
-        for part in str(text).split(","):
-            if "=" not in part:
-                raise InputError(f"{where}: {part.strip()!r} is not ROLE=COLUMN (e.g. t=time)")
-            k, v = part.split("=", 1)
-            items.append((k, v))
-    out: dict[str, str] = {}
-    for k, v in items:
-        role = _ROLE_ALIASES.get(k.strip().lower(), k.strip().lower())
-        if role not in ROLES:
-            raise InputError(f"{where}: unknown role {k.strip()!r}; roles are {list(ROLES)}")
-        if not v.strip():
-            raise InputError(f"{where}: no column named for role {role!r}")
-        out[role] = v.strip()
-    return out
-
-
-def _positive(value: float, where: str) -> float:
-    if not np.isfinite(value) or value <= 0:
-        raise InputError(f"{where}: must be a positive number, got {value}")
-    return float(value)
-
-
-def parse_scale(value, where: str = "--scale") -> tuple[float, float, float] | None:
-    """``0.5``, ``"0.5"`` or ``"0.5,0.5,2"`` (µm per unit of x, y, z) → a 3-tuple (None: None)."""
-    if value is None or (isinstance(value, str) and not value.strip()):
-        return None
-    if isinstance(value, str):
-        parts = value.split(",")
-    elif isinstance(value, list | tuple):
-        parts = list(value)
-    else:
-        parts = [value]
-    try:
-        nums = [float(p) for p in parts]
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: {value!r} is not a number or three numbers x,y,z") from None
-    if len(nums) not in (1, 3):
-        raise InputError(f"{where}: give one number or three (x,y,z), got {len(nums)}")
-    nums = [_positive(v, where) for v in nums]
-    return (nums[0],) * 3 if len(nums) == 1 else (nums[0], nums[1], nums[2])
-
-
-def parse_time_scale(value, where: str = "--time-scale") -> float | None:
-    """Minutes per time unit as a positive float; None stays None."""
-    if value is None or (isinstance(value, str) and not value.strip()):
-        return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: {value!r} is not a number") from None
-    return _positive(v, where)
-
-
-def _parse_bool(value, where: str) -> bool:
-    if isinstance(value, bool):
-        return value
-    s = str(value).strip().lower()
-    if s in ("", "0", "false", "no", "off"):
-        return False
-    if s in ("1", "true", "yes", "on"):
-        return True
-    raise InputError(f"{where}: {value!r} is not true or false")
-
-
-def track_options(
-    columns: str | Mapping | None = None,
-    scale=None,
-    time_scale=None,
-    allow_2d=False,
-    *,
-    where: str = "tracks options",
-    prefix: str = "",
-) -> TrackOptions:
-    """Options from command-line strings or a samples-table row.
-
-    ``columns`` may name a YAML file (``.yaml``/``.yml``) holding ``columns`` (a mapping or
-    a ``ROLE=COLUMN,…`` string) and optionally ``scale``, ``time_scale``, ``allow_2d``;
-    explicit arguments override the file's values. Messages name ``where`` and the key
-    (with ``prefix``, e.g. ``tracks_`` for the samples table's ``tracks_scale``).
-    """
-    base: dict = {}
-    if isinstance(columns, str | os.PathLike) and str(columns).lower().endswith((".yaml", ".yml")):
-        import yaml
-
-        path = Path(columns)
-        if not path.is_file():
-            raise InputError(f"{path}: no such column-mapping file")
-        try:
-            base = yaml.safe_load(path.read_text()) or {}
-        except (yaml.YAMLError, UnicodeDecodeError) as exc:
-            raise InputError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-        if not isinstance(base, Mapping):
-            raise InputError(f"{path}: expected a mapping with 'columns' (+ scale, time_scale)")
-        unknown = set(base) - {"columns", "scale", "time_scale", "allow_2d"}
-        if unknown:
-            raise InputError(f"{path}: unknown keys {sorted(unknown)}")
-        where, columns, prefix = str(path), base.get("columns"), ""
-    scale = scale if scale not in (None, "") else base.get("scale")
-    time_scale = time_scale if time_scale not in (None, "") else base.get("time_scale")
-    return TrackOptions(
-        columns=parse_columns(columns, f"{where}: {prefix}columns"),
-        scale=parse_scale(scale, f"{where}: {prefix}scale"),
-        time_scale=parse_time_scale(time_scale, f"{where}: {prefix}time_scale"),
-        allow_2d=_parse_bool(allow_2d or base.get("allow_2d", False), f"{where}: {prefix}allow_2d"),
-    )
 
 
 # -- delimited text -----------------------------------------------------------------------
@@ -381,170 +241,6 @@ def _read_delimited(path: Path, mapping_in: Mapping[str, str] | None):
             f"(first at lines {rows.tolist()})"
         )
     return numeric, src, kind, stated, {r: str(c).strip() for r, c in mapping.items()}
-
-
-# -- XML ----------------------------------------------------------------------------------
-def _xml_float(el: ET.Element, key: str, path: Path, what: str) -> float:
-    value = el.get(key)
-    try:
-        out = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        out = float("nan")
-    if not np.isfinite(out):
-        raise InputError(f"{path}: {what} has no numeric {key} ({value!r})")
-    return out
-
-
-def _read_trackmate_xml(path: Path, root: ET.Element, log) -> tuple:
-    model = root.find("Model")
-    if model is None:
-        raise InputError(f"{path}: TrackMate XML without a Model element")
-    spots = list(model.iter("Spot"))
-    if not spots:
-        raise InputError(f"{path}: TrackMate XML without spots (AllSpots/SpotsInFrame/Spot)")
-    n = len(spots)
-    ids = np.empty(n, np.int64)
-    xyzt = np.zeros((n, 4))
-    frame = np.zeros(n, np.int64)
-    has_z = all("POSITION_Z" in s.attrib for s in spots)
-    for i, s in enumerate(spots):
-        what = f"Spot {s.get('ID')!r}"
-        sid = _xml_float(s, "ID", path, what)
-        fr = _xml_float(s, "FRAME", path, what)
-        if sid != int(sid) or fr != int(fr) or abs(sid) > 2**62 or abs(fr) > 2**62:
-            raise InputError(f"{path}: {what} has a non-integer ID or FRAME")
-        ids[i], frame[i] = int(sid), int(fr)
-        xyzt[i, 0] = _xml_float(s, "POSITION_X", path, what)
-        xyzt[i, 1] = _xml_float(s, "POSITION_Y", path, what)
-        xyzt[i, 2] = _xml_float(s, "POSITION_Z", path, what) if has_z else 0.0
-        xyzt[i, 3] = (
-            _xml_float(s, "POSITION_T", path, what) if "POSITION_T" in s.attrib else np.nan
-        )
-    if len(np.unique(ids)) != n:
-        raise InputError(f"{path}: duplicated Spot IDs")
-    index = pd.Index(ids)
-    filtered = model.find("FilteredTracks")
-    keep = None
-    if filtered is not None:
-        keep = {t.get("TRACK_ID") for t in filtered.iter("TrackID")}
-    track = np.full(n, -1, np.int64)
-    n_dropped = 0
-    src_all, dst_all = [], []
-    all_tracks = model.find("AllTracks")
-    for tr in all_tracks.iter("Track") if all_tracks is not None else []:
-        tid_text = tr.get("TRACK_ID")
-        what = f"Track {tr.get('name', tid_text)!r}"
-        if keep is not None and tid_text not in keep:
-            n_dropped += 1
-            continue
-        tid = _xml_float(tr, "TRACK_ID", path, what)
-        if tid != int(tid) or abs(tid) > 2**62:
-            raise InputError(f"{path}: {what} has a non-integer TRACK_ID")
-        edges = list(tr.iter("Edge"))
-        src = np.array([_xml_float(e, "SPOT_SOURCE_ID", path, what + " edge") for e in edges])
-        dst = np.array([_xml_float(e, "SPOT_TARGET_ID", path, what + " edge") for e in edges])
-        ends = np.concatenate([src, dst])
-        pos = index.get_indexer(ends.astype(np.int64)) if len(ends) else np.array([], int)
-        if (pos < 0).any() or (ends != np.round(ends)).any():
-            bad = ends[pos < 0][0] if (pos < 0).any() else ends[0]
-            raise InputError(f"{path}: {what} has an edge to spot ID {bad:g}, not in AllSpots")
-        if ((track[pos] >= 0) & (track[pos] != int(tid))).any():
-            raise InputError(f"{path}: a spot belongs to two tracks ({what})")
-        track[pos] = int(tid)
-        src_all.append(pos[: len(src)])
-        dst_all.append(pos[len(src) :])
-    if n_dropped:
-        _warn(f"{path}: {n_dropped} tracks not in FilteredTracks; ignored", log)
-    # successors by time, whatever the edge direction: a branch has two
-    a = np.concatenate(src_all) if src_all else np.array([], int)
-    b = np.concatenate(dst_all) if dst_all else np.array([], int)
-    later_b = frame[b] >= frame[a]
-    parent, child = np.where(later_b, a, b), np.where(later_b, b, a)
-    n_branch = int((np.bincount(parent, minlength=n) >= 2).sum()) if len(parent) else 0
-    n_merge = int((np.bincount(child, minlength=n) >= 2).sum()) if len(child) else 0
-    numeric = pd.DataFrame(
-        {
-            "track_id": np.where(track >= 0, track, np.nan),
-            "t": xyzt[:, 3],
-            "frame": frame,
-            "x": xyzt[:, 0],
-            "y": xyzt[:, 1],
-            "z": xyzt[:, 2],
-        }
-    )
-    if np.isnan(xyzt[:, 3]).all():
-        numeric = numeric.drop(columns="t")
-    elif np.isnan(xyzt[:, 3]).any():
-        raise InputError(f"{path}: some spots lack POSITION_T")
-    stated = {"length": U.clean_unit(model.get("spatialunits")), "time": None}
-    stated["time"] = U.clean_unit(model.get("timeunits")) if "t" in numeric else None
-    cols = {"track": "Edge (AllTracks)", "x": "POSITION_X", "y": "POSITION_Y", "frame": "FRAME"}
-    if has_z:
-        cols["z"] = "POSITION_Z"
-    if "t" in numeric:
-        cols["t"] = "POSITION_T"
-    extra: dict = {"n_branches": n_branch, "n_merges": n_merge}
-    image = root.find("Settings/ImageData")
-    interval = image.get("timeinterval") if image is not None else None
-    if interval is not None:
-        f = U.time_factor(model.get("timeunits"))
-        try:
-            dt = float(interval)
-        except ValueError:
-            dt = float("nan")
-        if f is not None and np.isfinite(dt) and dt > 0:
-            extra["frame_interval_min"] = dt * f
-    return numeric, None, "TrackMate XML", stated, cols, extra
-
-
-def _read_simple_xml(path: Path, root: ET.Element) -> tuple:
-    rows = []
-    for k, particle in enumerate(root.iter("particle")):
-        for d in particle.iter("detection"):
-            what = f"particle {k} detection"
-            t = _xml_float(d, "t", path, what)
-            z = _xml_float(d, "z", path, what) if "z" in d.attrib else 0.0
-            rows.append((k, t, _xml_float(d, "x", path, what), _xml_float(d, "y", path, what), z))
-    if not rows:
-        raise InputError(f"{path}: tracks XML without particle/detection elements")
-    arr = np.array(rows)
-    if (arr[:, 1] != np.round(arr[:, 1])).any() or np.abs(arr[:, 1]).max() > 2**62:
-        raise InputError(f"{path}: detection t must be frame numbers (integers)")
-    numeric = pd.DataFrame(
-        {"track_id": arr[:, 0], "frame": arr[:, 1].astype(np.int64), "x": arr[:, 2]}
-    )
-    numeric["y"], numeric["z"] = arr[:, 3], arr[:, 4]
-    stated = {"length": U.clean_unit(root.get("spaceUnits")), "time": None}
-    extra: dict = {}
-    f = U.time_factor(root.get("timeUnits"))
-    try:
-        dt = float(root.get("frameInterval", "nan"))
-    except ValueError:
-        dt = float("nan")
-    if f is not None and np.isfinite(dt) and dt > 0:
-        numeric["t"] = numeric["frame"] * dt
-        stated["time"] = U.clean_unit(root.get("timeUnits"))
-        extra["frame_interval_min"] = dt * f
-    cols = {"track": "particle", "frame": "detection t", "x": "x", "y": "y", "z": "z"}
-    return numeric, None, "TrackMate tracks XML", stated, cols, extra
-
-
-def _read_xml(path: Path, log) -> tuple:
-    try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, UnicodeDecodeError, ValueError) as exc:
-        raise InputError(f"{path}: not a readable XML file ({exc})") from None
-    if root.tag == "TrackMate":
-        return _read_trackmate_xml(path, root, log)
-    if root.tag == "Tracks":
-        return _read_simple_xml(path, root)
-    raise InputError(f"{path}: XML root <{root.tag}> is neither TrackMate nor Tracks")
-
-
-def _is_xml(path: Path) -> bool:
-    with open(path, "rb") as fh:
-        start = fh.read(256).lstrip(b"\xef\xbb\xbf \t\r\n")
-    return start.startswith(b"<")
 
 
 # -- reading ------------------------------------------------------------------------------
