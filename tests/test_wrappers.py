@@ -274,3 +274,52 @@ def test_an_unknown_params_key_names_the_block(inflated, tmp_path):
     )
     assert res.returncode == 2
     assert "unknown keys ['levle']" in res.stderr and "Traceback" not in res.stderr
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    """(activity.shp3 with an activity field, [two step shapes]) written by hand: a sphere
+    of radius 10 µm inflated to 11 and 12 µm."""
+    tmp = tmp_path_factory.mktemp("run")
+    field = np.zeros(25)
+    field[coefficient_index(0, 0)], field[coefficient_index(1, 0)] = 0.5, 0.3
+    activity = write_shp3(sphere(10.0, 4).with_fields({"activity_vf": field}), tmp / "a.shp3")
+    steps = []
+    for i, (gamma, radius) in enumerate(((2, 11.0), (20, 12.0))):
+        (tmp / f"step{i:02d}_gamma{gamma}").mkdir()
+        steps.append(write_shp3(sphere(radius, 4), tmp / f"step{i:02d}_gamma{gamma}" / "s.shp3"))
+    return activity, steps
+
+
+def in_process(monkeypatch, name: str, *args) -> None:
+    """Run ``spharm-mech`` (name None) or a workflow script in this process (no re-imports)."""
+    import runpy
+
+    from spharm_mech.cli import main
+
+    argv = [str(a) for a in args]
+    if name is None:
+        assert main(argv) == 0
+        return
+    monkeypatch.syspath_prepend(str(SCRIPTS))
+    monkeypatch.setattr(sys, "argv", [f"{name}.py", *argv])
+    runpy.run_path(str(SCRIPTS / f"{name}.py"), run_name="__main__")
+
+
+def test_scenario_figures_and_viewer_equal_the_workflow_scripts(small_run, tmp_path, monkeypatch):
+    activity, steps = small_run
+    in_process(monkeypatch, None, "plot-scenario", activity, steps[-1], "-o", tmp_path / "cli",
+               "--level", 2, "--no-mirror")
+    wf = tmp_path / "wf"
+    wf.mkdir()
+    in_process(monkeypatch, "plot_scenario", activity, steps[-1], "--level", 2, "--no-mirror",
+               "--activity-png", wf / "activity.png", "--displacement-png", wf / "displacement.png")
+    for name in ("activity.png", "displacement.png"):
+        assert (tmp_path / "cli" / name).read_bytes() == (wf / name).read_bytes(), name
+    for face, out in ((None, "cli.html"), ("viewer", "wf.html")):
+        args = ("viewer",) if face is None else ()
+        in_process(monkeypatch, face, *args, activity, *steps, "-o", tmp_path / out,
+                   "--level", 2, "--title", "t", "--no-mirror")
+    page = (tmp_path / "cli.html").read_text()
+    assert page == (tmp_path / "wf.html").read_text()
+    assert "γ = 2 (step 0)" in page and "γ = 20 (step 1)" in page
