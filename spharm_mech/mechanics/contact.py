@@ -40,23 +40,10 @@ from scipy.spatial import cKDTree
 
 from spharm_mech.mechanics._pairs import facing_pairs
 from spharm_mech.mechanics._spline import tricubic
-from spharm_mech.sh.transform import evaluate_many
 from spharm_mech.surface.geometry import local_geometry, parameterisation_orientation
-from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
 
 #: Nodes by which the tabulated band extends beyond the valid range on each side.
 BAND_NODES = 8
-#: A fixed rotation of the outline's sample directions keeps every sample ≥ 1e-3 rad off
-#: the parameter poles, where the second fundamental form in (θ, φ) is singular.
-_SAMPLE_ROTATION_ANGLES = (0.3, 0.7, 1.1)
-
-
-def _rotation(angles: tuple[float, float, float]) -> NDArray[np.float64]:
-    a, b, c = angles
-    rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
-    ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
-    rx = np.array([[1, 0, 0], [0, np.cos(c), -np.sin(c)], [0, np.sin(c), np.cos(c)]])
-    return rz @ ry @ rx
 
 
 class OutlineSamples:
@@ -67,7 +54,8 @@ class OutlineSamples:
     coeffs : (ncoef, 3) float
         The outline (µm).
     level : int
-        Icosphere level of the sample directions (6 → 40,962 samples).
+        Sample count as an icosphere of this level would have (6 → about 40,962 samples,
+        on grid nodes).
 
     Attributes
     ----------
@@ -81,22 +69,29 @@ class OutlineSamples:
     def __init__(self, coeffs: NDArray[np.float64], level: int = 6) -> None:
         from spharm_mech.sh.transform import SHGrid
 
-        directions = icosphere(level)[0] @ _rotation(_SAMPLE_ROTATION_ANGLES).T
-        theta, phi = unit_vectors_to_angles(directions)
-        names = ("value", "theta", "phi", "theta2", "thetaphi", "phi2")
-        d = evaluate_many(coeffs, theta, phi, names)
+        # the nodes of a Gauss–Legendre × uniform-φ grid with about as many points as the
+        # icosphere of ``level``: one fast synthesis (0.1 s) instead of the Legendre
+        # functions at 40,962 scattered directions (5–6 s at L = 36, measured here); the
+        # grid is finer near the poles, never on them (Gauss nodes), so S_θ stays a frame
         lmax = int(round(np.sqrt(coeffs.shape[0]))) - 1
-        grid = SHGrid(lmax)
-        g = grid.synthesize_many(coeffs, ("value", "theta", "phi"))
-        orientation = parameterisation_orientation(g["value"], g["theta"], g["phi"], grid)
+        n_samples = 10 * 4**level + 2
+        n_theta = max(int(np.ceil(np.sqrt(n_samples / 2.0))), lmax + 1)
+        grid = SHGrid(lmax, oversampling=max(n_theta / (lmax + 1), 1.0))
+        names = ("value", "theta", "phi", "theta2", "thetaphi", "phi2")
+        stack = grid.synthesize_stack(coeffs, names)  # (6, 3, nθ, nφ)
+        d = {name: stack[k].reshape(3, -1).T for k, name in enumerate(names)}  # (S, 3)
+        orientation = parameterisation_orientation(
+            *(np.moveaxis(stack[k], 0, -1) for k in range(3)), grid
+        )
         geo = local_geometry(
             d["theta"], d["phi"], d["theta2"], d["thetaphi"], d["phi2"], orientation
         )
+        n_points = d["value"].shape[0]
         normal = geo["normal"]
         e1 = d["theta"] / np.linalg.norm(d["theta"], axis=1, keepdims=True)
         e2 = np.cross(normal, e1)
         # A maps parameter increments (dθ, dφ) to frame coordinates (x, y)
-        a = np.empty((len(theta), 2, 2))
+        a = np.empty((n_points, 2, 2))
         a[:, 0, 0] = np.einsum("ij,ij->i", e1, d["theta"])
         a[:, 0, 1] = np.einsum("ij,ij->i", e1, d["phi"])
         a[:, 1, 0] = np.einsum("ij,ij->i", e2, d["theta"])
