@@ -15,6 +15,12 @@
 samples: config/samples_regime.tsv
 reconstruct:
   lmax: 20
+# a deterministic budget (not a time limit, which would make the table machine-dependent):
+# about 3x what the converged legacy gamma = 100 steps need at L = 20; a step that reaches
+# it is in the table as not converged (status violated), not silently dropped
+simulation:
+  solver:
+    max_evaluations: 12000
 sweep:
   regime:
     description: where does the 8-cell band fold while the mesoderm stays frustrated?
