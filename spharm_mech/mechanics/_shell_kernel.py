@@ -3,8 +3,8 @@
 The numpy formulation of :meth:`ShellEnergy._grid_terms` made ~60 passes over (3, nθ, nφ)
 temporaries; at L = 36 (111 × 224 nodes) that was 3.5 ms of the 8.9 ms energy + gradient
 on this 2-core machine, more than the transforms. One fused numba loop reads the five
-derivative fields once and writes the gradient once (measured 0.6 ms, see
-docs/architecture.md, "Solver speed"). The formulas are those of the module docstring of
+derivative fields once and writes the gradient once (1.7 ms against 3.5 ms in the same
+process, see docs/architecture.md, "Solver"). The formulas are those of the module docstring of
 :mod:`spharm_mech.mechanics.energy`; FD gradient tests and closed forms check them.
 """
 
