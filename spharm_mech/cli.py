@@ -262,7 +262,7 @@ def _track_option_kwargs(args: argparse.Namespace) -> dict:
 
 
 def _cmd_compare_tracks(args: argparse.Namespace) -> int:
-    from spharm_mech.stages.analysis import compare_tracks
+    from spharm_mech.stages.compare import compare_tracks
 
     compare_tracks(
         args.reference,
@@ -290,7 +290,7 @@ def _cmd_compare_tracks(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare_cells(args: argparse.Namespace) -> int:
-    from spharm_mech.stages.analysis import compare_cells
+    from spharm_mech.stages.compare import compare_cells
 
     compare_cells(
         args.reference,
@@ -737,7 +737,7 @@ def _add_predict(sub) -> None:
 
 
 def _add_registration_options(p: argparse.ArgumentParser) -> None:
-    """How observations reach the canonical frame (stages.analysis.observation_transform)."""
+    """How observations reach the canonical frame (stages.compare.observation_transform)."""
     p.add_argument("--transform", type=Path, default=None, help="JSON rigid transform to canonical")
     p.add_argument(
         "--sidecar",

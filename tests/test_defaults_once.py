@@ -270,3 +270,20 @@ def test_the_literal_patterns_find_what_they_look_for():
     assert n_boot.search("    n_boot: int = 200,") and n_boot.search("DEFAULT_N_BOOT = 200")
     assert n_boot.search('p.add_argument("--n-boot", type=int, default=200)')
     assert not n_boot.search("    n_boot: int = DEFAULT_N_BOOT,")
+
+
+# -- copies that remain in lower layers, pinned to the dataclass until they go -----------
+def test_lower_layer_defaults_equal_the_dataclasses():
+    """Functions below the stages keep keyword defaults of their own; they must agree."""
+    import inspect
+
+    from spharm_mech.analysis import observations
+    from spharm_mech.analysis.config import CompareConfig
+    from spharm_mech.stages.config import SyntheticConfig
+    from spharm_mech.synthetic.embryo import synthetic_embryo
+
+    assert observations.DEFAULT_MAX_DISTANCE == CompareConfig.max_distance
+    signature = inspect.signature(synthetic_embryo).parameters
+    for key, value in _field_defaults(SyntheticConfig).items():
+        if key not in FACE_ONLY["synthetic"]:
+            assert signature[key].default == value, key

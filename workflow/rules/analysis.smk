@@ -1,4 +1,4 @@
-# Predictions vs observations (spharm_mech.stages.analysis): per sample and scenario, the
+# Predictions vs observations (spharm_mech.stages.analysis, .compare): per sample and scenario, the
 # predicted flow and a-p anisotropy of the last gamma step; synthetic tracks/cells for the
 # synthetic sample (from a *different* run than the one they are compared with); the
 # comparison with those and with the tracks/cells files of the samples table; and per

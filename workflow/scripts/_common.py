@@ -167,9 +167,9 @@ def registration_params(params: dict) -> tuple[dict, dict]:
 
     ``mirror``, ``transform``, ``sidecar`` and ``canonical`` become the ``mirror``,
     ``transform_path``, ``sidecar`` and ``canonical`` arguments of
-    :func:`spharm_mech.stages.analysis.compare_tracks` / ``compare_cells``, which
+    :func:`spharm_mech.stages.compare.compare_tracks` / ``compare_cells``, which
     register the observations in memory
-    (:func:`spharm_mech.stages.analysis.observation_transform`).
+    (:func:`spharm_mech.stages.compare.observation_transform`).
     """
     rest = dict(params)
     keywords = {

@@ -1,6 +1,6 @@
 """Predicted a-p anisotropy of a simulated step vs segmented cells (centroid + axes CSV).
 
-Calls :func:`spharm_mech.stages.analysis.compare_cells` (``spharm-mech compare-cells``)
+Calls :func:`spharm_mech.stages.compare.compare_cells` (``spharm-mech compare-cells``)
 with the rule's ``compare`` keys max_distance, n_boot, seed. Writes metrics.csv (tidy),
 cells.csv, report.json and anisotropy.png into the output folder.
 """
@@ -18,7 +18,7 @@ from _common import (
 
 def run(reference: str, deformed: str, cells: str, out_dir: str, params: dict, log) -> None:
     from spharm_mech.analysis.config import CELL_COMPARE_KEYS, CompareConfig
-    from spharm_mech.stages.analysis import compare_cells
+    from spharm_mech.stages.compare import compare_cells
     from spharm_mech.stages.config import config_from, given
 
     rest, registration = registration_params(params)

@@ -1,6 +1,6 @@
 """Predicted flow of a simulated step vs tracked cells (TrackMate spots or plain CSV).
 
-Calls :func:`spharm_mech.stages.analysis.compare_tracks` (``spharm-mech compare-tracks``)
+Calls :func:`spharm_mech.stages.compare.compare_tracks` (``spharm-mech compare-tracks``)
 with the rule's ``compare`` block, ``dt`` (``analysis.dt``) and the samples table's
 ``tracks_*`` columns. Writes metrics.csv (tidy, per region), points.csv, report.json and
 the figures (regions, flow, speed_histograms, rose, observed_interpolated).
@@ -22,7 +22,7 @@ READ_KEYS = ("columns", "scale", "time_scale", "allow_2d")
 
 def run(reference: str, deformed: str, tracks: str, out_dir: str, params: dict, log) -> None:
     from spharm_mech.analysis.config import CompareConfig
-    from spharm_mech.stages.analysis import compare_tracks
+    from spharm_mech.stages.compare import compare_tracks
     from spharm_mech.stages.config import config_from, given
 
     rest, registration = registration_params(params)
