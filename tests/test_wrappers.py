@@ -323,3 +323,45 @@ def test_scenario_figures_and_viewer_equal_the_workflow_scripts(small_run, tmp_p
     page = (tmp_path / "cli.html").read_text()
     assert page == (tmp_path / "wf.html").read_text()
     assert "γ = 2 (step 0)" in page and "γ = 20 (step 1)" in page
+
+
+def test_analysis_dt_and_the_mechanics_reach_the_symmetry_study(inflated, tmp_path, monkeypatch):
+    """The rule passes analysis.dt; the script and stage hand it, and the scenario's
+    mechanics (in memory, recorded as simulation.yaml), to the study."""
+    import yaml
+
+    from spharm_mech.analysis import symmetry
+
+    rules = (ROOT / "workflow" / "rules" / "analysis.smk").read_text()
+    rule = rules.split("rule symmetry_study")[1].split("script:")[0]
+    assert 'dt=config["analysis"]["dt"]' in rule and '"dt": s.params.dt' in (
+        SCRIPTS / "symmetry_study.py"
+    ).read_text()
+    seen = {}
+
+    def fake_study(shape, event, config, replicates, lmax, out_dir, **kwargs):
+        seen.update(kwargs, event=event, config=config, replicates=replicates, lmax=lmax)
+        return pd.DataFrame(), pd.DataFrame({"outline": ["full"]})
+
+    monkeypatch.setattr(symmetry, "symmetry_study", fake_study)
+    ref, _ = inflated
+    mechanics = {
+        "gamma_steps": [3.0],
+        "stiffness_ratio": 7.0,
+        "events": [{"name": "m", "kind": "mesoderm", "target_fraction": 0.2}],
+    }
+    # the workflow's face: the mapping in memory
+    from spharm_mech.stages.analysis import run_symmetry_study
+
+    run_symmetry_study(ref, tmp_path / "mem", simulation=mechanics, dt=7.5, replicates=2)
+    assert seen["dt"] == 7.5 and seen["replicates"] == 2 and seen["lmax"] == 8
+    assert list(seen["config"].gamma_steps) == [3.0] and seen["config"].stiffness_ratio == 7.0
+    assert seen["event"].name == "m"
+    assert yaml.safe_load((tmp_path / "mem" / "simulation.yaml").read_text()) == mechanics
+    # the script by hand: params dt and replicates, the mechanics from a file
+    seen.clear()
+    (tmp_path / "sim.yaml").write_text(yaml.safe_dump(mechanics))
+    params = json.dumps({"dt": 2.5, "replicates": 1})
+    in_process(monkeypatch, "symmetry_study", ref, tmp_path / "sim.yaml", "-o", tmp_path / "f",
+               "--params", params)
+    assert seen["dt"] == 2.5 and seen["replicates"] == 1 and seen["event"].name == "m"
