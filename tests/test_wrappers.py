@@ -365,3 +365,24 @@ def test_analysis_dt_and_the_mechanics_reach_the_symmetry_study(inflated, tmp_pa
     in_process(monkeypatch, "symmetry_study", ref, tmp_path / "sim.yaml", "-o", tmp_path / "f",
                "--params", params)
     assert seen["dt"] == 2.5 and seen["replicates"] == 1 and seen["event"].name == "m"
+
+
+def test_reconstruct_from_a_shape_equals_the_workflow_script(tmp_path, monkeypatch):
+    from spharm_mech.io.shp3 import read_shp3
+
+    co = np.zeros((16, 3))  # an ellipsoid with semi-axes 14, 10, 8 µm at L = 3
+    co[coefficient_index(1, 1), 0], co[coefficient_index(1, -1), 1] = 14 / 3**0.5, 10 / 3**0.5
+    co[coefficient_index(1, 0), 2] = 8 / 3**0.5
+    write_shp3(SHShape(co), tmp_path / "in.shp3")
+    in_process(monkeypatch, None, "reconstruct", "--shape", tmp_path / "in.shp3", "-o",
+               tmp_path / "cli.shp3", "--lmax", 2)
+    in_process(monkeypatch, "reconstruct", "--shape", tmp_path / "in.shp3", "-o",
+               tmp_path / "wf.shp3", "--params", json.dumps({"lmax": 2}))
+    assert (tmp_path / "cli.shp3").read_bytes() == (tmp_path / "wf.shp3").read_bytes()
+    out = read_shp3(tmp_path / "cli.shp3")
+    assert out.lmax == 2
+    # the canonical pose puts the longest axis along x (a-p); the volume stays 4/3 π abc
+    extent = np.ptp(out.triangulate(3).verts, axis=0)
+    assert extent[0] == pytest.approx(28, rel=1e-6)
+    np.testing.assert_allclose(sorted(extent[1:]), [16, 20], rtol=1e-6)
+    assert out.measure()["volume"] == pytest.approx(4 / 3 * np.pi * 14 * 10 * 8, rel=1e-9)
