@@ -164,16 +164,24 @@ def test_vesicle_prolate_minimum(reduced_volume, expected):
     shape solver).
     """
     lmax = 10
+    rng = np.random.default_rng(0)
+    n_coef = (lmax + 1) ** 2
+    noise = rng.normal(scale=0.01, size=(n_coef - 4, 3)) / (1 + np.arange(4, n_coef))[:, None]
+
+    def perturbed(elongation):
+        c = _prolate(lmax, elongation)
+        c[4:] += noise  # off the axisymmetric shape, so the solver has to find it
+        return c
+
+    # the perturbed start itself at the reduced volume of the reference (the noise alone
+    # moves v by 4e-4, which moves the minimum by 6e-4)
     elong = brentq(
-        lambda e: SHShape(_prolate(lmax, e)).measure()["reduced_volume"] - reduced_volume,
+        lambda e: SHShape(perturbed(e)).measure()["reduced_volume"] - reduced_volume,
         1.0001,
         5.0,
+        xtol=1e-14,
     )
-    start = _prolate(lmax, elong)
-    rng = np.random.default_rng(0)
-    start[4:] += (
-        rng.normal(scale=0.01, size=start[4:].shape) / (1 + np.arange(4, start.shape[0]))[:, None]
-    )
+    start = perturbed(elong)
     m0 = SHShape(start).measure()
     grid_shape = SHShape(start).grid()
     energy = ShellEnergy(
@@ -193,9 +201,8 @@ def test_vesicle_prolate_minimum(reduced_volume, expected):
     m = SHShape(result.coeffs).measure()
     assert result.converged, result.termination
     assert m["reduced_volume"] == pytest.approx(m0["reduced_volume"], rel=1e-8)
-    # (κ/2)∮(2H)² dA / 8πκ = ∮H² dA / 4π. Reached: 6.3e-4 (v = 0.9) and 6.7e-4 (v = 0.8)
-    # below the reference, the same at L = 14 (1.18889 vs 1.1896): a 2x margin on that
-    assert m["willmore"] == pytest.approx(expected, rel=1.5e-3)
+    # (κ/2)∮(2H)² dA / 8πκ = ∮H² dA / 4π; the references carry 5 digits
+    assert m["willmore"] == pytest.approx(expected, rel=1e-4)
     assert m["willmore"] < m0["willmore"]
 
 

@@ -76,7 +76,8 @@ def paper_point(row: dict) -> bool:
 
 def read_rows(sweep_dir: Path) -> list[dict]:
     rows = []
-    for table in sorted(sweep_dir.glob("*/table.csv")):
+    # the points' own tables (complete points only: the gathered table needs all of them)
+    for table in sorted(sweep_dir.glob("*/points/*/table.csv")):
         with open(table, newline="") as handle:
             rows.extend(csv.DictReader(handle))
     return rows
