@@ -863,7 +863,7 @@ def _add_bench(sub) -> None:
         "--stage",
         nargs="+",
         default=["sh"],
-        choices=["sh", "reconstruct", "mechanics", "compare"],
+        choices=["sh", "reconstruct", "mechanics", "compare", "faces"],
         help="which benchmarks to run",
     )
     p.add_argument(

@@ -34,7 +34,7 @@ from spharm_mech.bench.timing import DATA_DIR, median_time
 __all__ = ["DATA_DIR", "STAGES", "bench_record", "median_time", "run_benchmarks", "write_json"]
 
 #: The stages ``run_benchmarks`` knows, in the order they run.
-STAGES = ("sh", "reconstruct", "compare", "mechanics")
+STAGES = ("sh", "reconstruct", "compare", "mechanics", "faces")
 
 
 def run_benchmarks(
@@ -96,6 +96,16 @@ def run_benchmarks(
             from spharm_mech.bench.mechanics import bench_mechanics
 
             results["mechanics"] = bench_mechanics(DATA_DIR, print_line=print_line)
+    if "faces" in stages:
+        original = DATA_DIR / "spharm_mech_original" / "vfi_result.shp3"
+        if not original.is_file():
+            reason = f"{original} not found"
+            results["faces"] = {"skipped": reason}
+            print_line(f"faces: skipped, {reason}")
+        else:
+            from spharm_mech.bench.faces import bench_faces
+
+            results["faces"] = bench_faces(DATA_DIR, print_line=print_line)
     return results
 
 
