@@ -44,7 +44,7 @@ test-slurm: install
 	@bash tests/slurm/run_slurm_test.sh
 
 bench: install
-	@$(BIN)/spharm-mech bench --stage sh reconstruct compare mechanics
+	@$(BIN)/spharm-mech bench --stage sh reconstruct compare mechanics faces
 
 lint: install
 	@$(BIN)/ruff check spharm_mech tests workflow
