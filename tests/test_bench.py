@@ -56,3 +56,13 @@ def test_bench_json_writes_numpy_values_and_non_finite_numbers_as_strict_json(tm
     text = (tmp_path / "r.json").read_text()
     assert "NaN" not in text and "Infinity" not in text
     assert json.loads(text) == {"a": 3, "b": None, "c": [2.5, None], "d": [0, 1], "e": True}
+
+
+def test_every_benchmark_stage_is_offered_by_the_cli():
+    """``spharm-mech bench --stage`` offers exactly the stages ``run_benchmarks`` knows."""
+    from spharm_mech.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    stage = next(a for a in sub.choices["bench"]._actions if a.dest == "stage")
+    assert set(stage.choices) == set(bench.STAGES)
