@@ -86,26 +86,23 @@ def run_benchmarks(
         from spharm_mech.bench.compare import bench_compare
 
         results["compare"] = bench_compare(print_line=print_line)
-    if "mechanics" in stages:
-        original = DATA_DIR / "spharm_mech_original" / "vfi_result.shp3"
+    # the mechanics benches and the faces bench run on the original's vfi_result.shp3
+    original = DATA_DIR / "spharm_mech_original" / "vfi_result.shp3"
+    for stage in ("mechanics", "faces"):
+        if stage not in stages:
+            continue
         if not original.is_file():
             reason = f"{original} not found"
-            results["mechanics"] = {"skipped": reason}
-            print_line(f"mechanics: skipped, {reason}")
-        else:
+            results[stage] = {"skipped": reason}
+            print_line(f"{stage}: skipped, {reason}")
+        elif stage == "mechanics":
             from spharm_mech.bench.mechanics import bench_mechanics
 
-            results["mechanics"] = bench_mechanics(DATA_DIR, print_line=print_line)
-    if "faces" in stages:
-        original = DATA_DIR / "spharm_mech_original" / "vfi_result.shp3"
-        if not original.is_file():
-            reason = f"{original} not found"
-            results["faces"] = {"skipped": reason}
-            print_line(f"faces: skipped, {reason}")
+            results[stage] = bench_mechanics(DATA_DIR, print_line=print_line)
         else:
             from spharm_mech.bench.faces import bench_faces
 
-            results["faces"] = bench_faces(DATA_DIR, print_line=print_line)
+            results[stage] = bench_faces(DATA_DIR, print_line=print_line)
     return results
 
 
