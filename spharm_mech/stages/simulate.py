@@ -2,6 +2,7 @@
 
 Output folder layout::
 
+    OUTDIR/simulation.yaml           the config used, when given as a mapping (the record)
     OUTDIR/activity.shp3             the shape with its activity map(s) as SH fields, for
                                      viewing (a binary map's SH series rings: not what the
                                      solver used)
@@ -35,15 +36,16 @@ import os
 import re
 import shutil
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from spharm_mech.activity import activity_map
 from spharm_mech.errors import InputError
 from spharm_mech.io.shp3 import _atomic_write, read_shp3, write_shp3
-from spharm_mech.mechanics.config import load_simulation_config
+from spharm_mech.mechanics.config import load_simulation_config, simulation_from_dict
 from spharm_mech.mechanics.problem import build_problem
 from spharm_mech.mechanics.simulate import (
     ConstraintViolation,
@@ -55,18 +57,49 @@ from spharm_mech.mechanics.simulate import (
 PathLike = str | os.PathLike
 
 
+#: The record of the simulation config a run was given as a mapping (in its folder).
+SIMULATION_RECORD = "simulation.yaml"
+
+
 def simulate_shape(
     shape_path: PathLike,
     output: PathLike,
     *,
+    simulation: Mapping | None = None,
     config_path: PathLike | None = None,
     log: Callable[[str], None] | None = None,
 ) -> dict:
-    """Run a simulation of a canonical ``.shp3`` shape; returns the top-level summary."""
+    """Run a simulation of a canonical ``.shp3`` shape; returns the top-level summary.
+
+    Parameters
+    ----------
+    shape_path : path-like
+        The canonical ``.shp3`` (with the gene fields the events need).
+    output : path-like
+        The run folder (layout: module docstring).
+    simulation : mapping, optional
+        The full simulation config in memory (keys of
+        :func:`~spharm_mech.mechanics.config.simulation_from_dict`), as the workflow and
+        the sweep pass it; also written to ``output/simulation.yaml``, the record of what
+        was used (the summary's ``config`` names it).
+    config_path : path-like, optional
+        Or a YAML simulation config (the command line's ``--config``); neither: the
+        defaults (the paper's VFI run).
+    log : callable, optional
+        Receives one line per γ step and check.
+    """
+    if simulation is not None and config_path is not None:
+        raise ValueError("simulate_shape: give simulation or config_path, not both")
     shape = read_shp3(shape_path)
-    config, events = load_simulation_config(config_path)
     out = Path(output)
     out.mkdir(parents=True, exist_ok=True)
+    if simulation is not None:
+        config_path = out / SIMULATION_RECORD
+        config_path.write_text(yaml.safe_dump(dict(simulation), sort_keys=False))
+        # built from the mapping itself; the file is the record, named in its errors
+        config, events = simulation_from_dict(simulation, where=str(config_path))
+    else:
+        config, events = load_simulation_config(config_path)
     grid = solver_grid(shape.lmax, config)
     maps = {event.field_name: activity_map(shape, event, grid=grid) for event in events}
     # one map per event: the mechanics combines them with each event's own γ and λ

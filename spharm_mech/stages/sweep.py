@@ -1,9 +1,14 @@
-"""One point of a parameter sweep, file in → files out: simulate, then one table row per γ step.
+"""A parameter sweep, file in → files out: each point simulated with one table row per γ
+step (:func:`run_point`), then all points gathered (:func:`gather_sweep`).
 
 The point's folder::
 
     RUN/simulation.yaml, activity.shp3, stepNN_gammaG/..., summary.json   (simulate_shape)
     TABLE                                                               (one row per step)
+
+The gathered outputs: the sweep's table (all points), heatmaps of the furrow depth,
+depth against the active area and one verdict line per stiffness reading
+(:mod:`spharm_mech.analysis.sweep`).
 
 Unlike a scenario, a point whose simulation violates a constraint (not converged,
 membrane, volume, self-intersection) does not fail: a regime map needs those points
@@ -17,7 +22,7 @@ import csv
 import json
 import os
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from spharm_mech.analysis.config import DEFAULT_DT
@@ -177,17 +182,13 @@ def run_point(
     dt : float
         Minutes from the undeformed shape to a step, for the flow read-outs.
     """
-    import yaml
-
     from spharm_mech.io.shp3 import _atomic_write, read_shp3
     from spharm_mech.stages.simulate import simulate_shape
 
     run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    config_path = run_dir / "simulation.yaml"
-    config_path.write_text(yaml.safe_dump(dict(simulation), sort_keys=False))
     t0 = time.perf_counter()
-    summary = simulate_shape(shape_path, run_dir, config_path=config_path, log=log)
+    # the config in memory; simulate_shape records it as run_dir/simulation.yaml
+    summary = simulate_shape(shape_path, run_dir, simulation=simulation, log=log)
     activity = read_shp3(run_dir / "activity.shp3")
     params = parameter_row(simulation, activity.metadata.get("activity", {}), activity.lmax)
     total = time.perf_counter() - t0
@@ -215,6 +216,69 @@ def run_point(
     if log:
         log(f"sweep point {labels.get('point')}: {len(rows)} rows, {total:.1f} s -> {table_path}")
     return rows
+
+
+def gather_sweep(
+    tables: Sequence[PathLike],
+    table_path: PathLike,
+    heatmap_path: PathLike,
+    depth_path: PathLike,
+    verdict_path: PathLike,
+    *,
+    axes: Sequence[str],
+    plot: Mapping | None = None,
+    log: Callable[[str], None] | None = None,
+):
+    """Gather the points' tables into the sweep's table, figures and verdicts.
+
+    Parameters
+    ----------
+    tables : sequence of path-like
+        The points' tables (:func:`run_point`), in point order.
+    table_path : path-like
+        The sweep's CSV: every point's rows, with each furrow read-out's change against
+        the same point at the highest ``lmax``
+        (:func:`~spharm_mech.analysis.sweep.add_lmax_change`).
+    heatmap_path, depth_path : path-like
+        PNGs: furrow depth over two axes; furrow depth against the active area fraction.
+    verdict_path : path-like
+        Text: one verdict line per stiffness reading.
+    axes : sequence of str
+        The sweep's axis keys (the points' label columns), e.g. ``stiffness_ratio``.
+    plot : mapping, optional
+        ``x``, ``y``: the heatmap's axes (default: the first two varying ones).
+    log : callable, optional
+        Receives the verdict lines and a closing line.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The sweep's table, one row per point and γ step.
+    """
+    from spharm_mech.analysis.sweep import (
+        add_lmax_change,
+        gather,
+        plot_depth_vs_width,
+        plot_heatmaps,
+        verdicts,
+    )
+    from spharm_mech.stages._files import quiet
+
+    log = quiet(log)
+    axes = list(axes)
+    plot = dict(plot or {})
+    table = add_lmax_change(gather(tables), axes)
+    for path in (table_path, heatmap_path, depth_path, verdict_path):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(table_path, index=False)
+    plot_heatmaps(table, axes, heatmap_path, x=plot.get("x"), y=plot.get("y"))
+    plot_depth_vs_width(table, axes, depth_path)
+    lines = verdicts(table, axes)
+    Path(verdict_path).write_text("\n".join(lines) + "\n")
+    for line in lines:
+        log(line)
+    log(f"sweep: {len(tables)} points, {len(table)} rows -> {table_path}")
+    return table
 
 
 def _cell(value):

@@ -1,32 +1,33 @@
 """A sweep's table (all points, one row per gamma step), heatmaps, depth vs active area
-and one verdict line per stiffness reading (spharm_mech.analysis.sweep)."""
+and one verdict line per stiffness reading.
+
+Calls :func:`spharm_mech.stages.sweep.gather_sweep` (``spharm-mech sweep-gather`` too).
+"""
 
 from _common import load_params, run_script
 
+#: Output of each kind in the by-hand face's folder (as ``spharm-mech sweep-gather -o``).
+OUTPUT_NAMES = {
+    "table": "table.csv",
+    "heatmap": "heatmap.png",
+    "depth": "depth_vs_width.png",
+    "verdict": "verdict.txt",
+}
+
 
 def run(tables, out: dict, params: dict, log=print) -> None:
-    from pathlib import Path
+    from spharm_mech.stages.sweep import gather_sweep
 
-    from spharm_mech.analysis.sweep import (
-        add_lmax_change,
-        gather,
-        plot_depth_vs_width,
-        plot_heatmaps,
-        verdicts,
+    gather_sweep(
+        tables,
+        out["table"],
+        out["heatmap"],
+        out["depth"],
+        out["verdict"],
+        axes=list(params.get("axes", [])),
+        plot=dict(params.get("plot") or {}),
+        log=log,
     )
-
-    axes = list(params.get("axes", []))
-    plot = dict(params.get("plot") or {})
-    table = add_lmax_change(gather(tables), axes)
-    Path(out["table"]).parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(out["table"], index=False)
-    plot_heatmaps(table, axes, out["heatmap"], x=plot.get("x"), y=plot.get("y"))
-    plot_depth_vs_width(table, axes, out["depth"])
-    lines = verdicts(table, axes)
-    Path(out["verdict"]).write_text("\n".join(lines) + "\n")
-    for line in lines:
-        log(line)
-    log(f"sweep: {len(tables)} points, {len(table)} rows -> {out['table']}")
 
 
 def _args(p):
@@ -38,14 +39,12 @@ def _args(p):
 def _from_args(a, log):
     import os
 
-    names = {"table": "table.csv", "heatmap": "heatmap.png", "depth": "depth_vs_width.png"}
-    out = {k: os.path.join(a.output, v) for k, v in names.items()}
-    out["verdict"] = os.path.join(a.output, "verdict.txt")
+    out = {k: os.path.join(a.output, v) for k, v in OUTPUT_NAMES.items()}
     run(a.tables, out, load_params(a.params), log)
 
 
 def _smk(s, log):
-    out = {k: s.output[k] for k in ("table", "heatmap", "depth", "verdict")}
+    out = {k: s.output[k] for k in OUTPUT_NAMES}
     params = {"axes": list(s.params.axes), "plot": dict(s.params.plot)}
     run(list(s.input.tables), out, params, log)
 

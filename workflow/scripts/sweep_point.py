@@ -1,13 +1,14 @@
 """One sweep point: simulate it (as a scenario) and write one table row per gamma step.
 
-Calls :func:`spharm_mech.stages.sweep.run_point`; a point whose checks fail is recorded
-in its table (``status`` ``violated``), not a failed job.
+Calls :func:`spharm_mech.stages.sweep.run_point` (``spharm-mech sweep-point`` too); a point
+whose checks fail is recorded in its table (``status`` ``violated``), not a failed job.
 """
 
 from _common import load_params, run_script
 
 
 def run(shape: str, table: str, run_dir: str, params: dict, log=print) -> None:
+    from spharm_mech.stages.config import PredictConfig
     from spharm_mech.stages.sweep import run_point
 
     run_point(
@@ -16,7 +17,7 @@ def run(shape: str, table: str, run_dir: str, params: dict, log=print) -> None:
         table,
         params["simulation"],
         labels=params.get("labels", {}),
-        dt=float(params.get("dt", 10.0)),
+        dt=float(params.get("dt", PredictConfig.dt)),  # the analysis block's dt
         log=log,
     )
 
