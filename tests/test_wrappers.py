@@ -22,14 +22,11 @@ from spharm_mech.surface.shape import SHShape
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "workflow" / "scripts"
-CLI = ROOT / "spharm_mech" / "cli.py"
+CLI = ROOT / "spharm_mech" / "cli"  # the package: one module per group of sub-commands
 CONFIG_MODULE = "spharm_mech.stages.config"  # parameter dataclasses, not stage functions
 
 #: Scripts that do not (yet) call a stage function the command line exposes, and why.
-KNOWN_GAPS = {
-    "sweep_point": "the sweep point's stage (stages.sweep.run_point) has no sub-command yet",
-    "sweep_gather": "gathers with spharm_mech.analysis.sweep directly (no stage function yet)",
-}
+KNOWN_GAPS: dict[str, str] = {}
 
 
 def rule_scripts() -> dict[str, set[str]]:
@@ -65,6 +62,18 @@ def stage_calls(path: Path) -> list[tuple[str, str]]:
     return calls
 
 
+def cli_stage_calls() -> set[tuple[str, str]]:
+    """The stage functions the sub-commands call, over every module of the CLI package."""
+    return {call for path in sorted(CLI.glob("*.py")) for call in stage_calls(path)}
+
+
+def test_the_cli_package_calls_the_stage_functions_of_its_sub_commands():
+    calls = cli_stage_calls()
+    sweep = {("spharm_mech.stages.sweep", "run_point"), ("spharm_mech.stages.sweep", "gather_sweep")}
+    assert sweep <= calls
+    assert ("spharm_mech.stages.shapes", "measure_shape") in calls and len(calls) >= 20, calls
+
+
 def test_every_rule_runs_a_script_that_exists():
     scripts = rule_scripts()
     assert len(scripts) >= 15, scripts
@@ -75,7 +84,7 @@ def test_every_rule_runs_a_script_that_exists():
 @pytest.mark.parametrize("name", sorted(rule_scripts()))
 def test_each_rule_script_calls_exactly_one_stage_function_the_cli_calls_too(name):
     calls = stage_calls(SCRIPTS / f"{name}.py")
-    cli = set(stage_calls(CLI))
+    cli = cli_stage_calls()
     if name in KNOWN_GAPS:
         # still a gap? (when it is closed, drop it from KNOWN_GAPS)
         assert len(calls) != 1 or calls[0] not in cli, f"{name}: no longer a gap"

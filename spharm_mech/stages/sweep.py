@@ -218,6 +218,15 @@ def run_point(
     return rows
 
 
+#: The gathered outputs' names in a sweep's folder (the workflow's and the command line's).
+GATHERED = {
+    "table": "table.csv",
+    "heatmap": "heatmap.png",
+    "depth": "depth_vs_width.png",
+    "verdict": "verdict.txt",
+}
+
+
 def gather_sweep(
     tables: Sequence[PathLike],
     table_path: PathLike,

@@ -6,15 +6,6 @@ Calls :func:`spharm_mech.stages.sweep.gather_sweep` (``spharm-mech sweep-gather`
 
 from _common import load_params, run_script
 
-#: Output of each kind in the by-hand face's folder (as ``spharm-mech sweep-gather -o``).
-OUTPUT_NAMES = {
-    "table": "table.csv",
-    "heatmap": "heatmap.png",
-    "depth": "depth_vs_width.png",
-    "verdict": "verdict.txt",
-}
-
-
 def run(tables, out: dict, params: dict, log=print) -> None:
     from spharm_mech.stages.sweep import gather_sweep
 
@@ -39,12 +30,14 @@ def _args(p):
 def _from_args(a, log):
     import os
 
-    out = {k: os.path.join(a.output, v) for k, v in OUTPUT_NAMES.items()}
+    from spharm_mech.stages.sweep import GATHERED
+
+    out = {k: os.path.join(a.output, v) for k, v in GATHERED.items()}
     run(a.tables, out, load_params(a.params), log)
 
 
 def _smk(s, log):
-    out = {k: s.output[k] for k in OUTPUT_NAMES}
+    out = {k: s.output[k] for k in ("table", "heatmap", "depth", "verdict")}
     params = {"axes": list(s.params.axes), "plot": dict(s.params.plot)}
     run(list(s.input.tables), out, params, log)
 
