@@ -114,6 +114,34 @@ def test_gradient_matches_finite_differences(egg, which, mirror):
         assert abs(fd - analytic) <= 1e-6 * abs(analytic)
 
 
+@pytest.mark.parametrize("which", ["plain", "active"])
+def test_energy_at_volume_is_that_of_the_scaled_shape_with_its_gradient(egg, which):
+    """at_volume(z) = E(y), y = c₀₀ + λ (z − c₀₀) enclosing V0 (built here from the
+    coefficients, not through the grid), and its gradient w.r.t. z matches central
+    differences to 1e-6 relative."""
+    energy = _energies(egg)[which]
+    target = energy(egg, gradient=False).volume
+    rng = np.random.default_rng(11)
+    z = egg + rng.normal(scale=0.4, size=egg.shape) / (1 + np.arange(egg.shape[0]))[:, None]
+    terms, lam = energy.at_volume(z, target)
+    y = z.copy()
+    y[1:] *= lam  # c₀₀ is the centre: the other coefficients scale about it
+    direct = energy(y, gradient=False)
+    assert direct.volume == pytest.approx(target, rel=1e-12)
+    assert terms.total == pytest.approx(direct.total, rel=1e-12)
+    assert terms.strain == pytest.approx(direct.strain, rel=1e-12)
+    for _ in range(3):
+        direction = rng.normal(size=z.shape)
+        direction[0] = 0.0
+        h = 1e-5
+        fd = (
+            energy.at_volume(z + h * direction, target, gradient=False)[0].total
+            - energy.at_volume(z - h * direction, target, gradient=False)[0].total
+        ) / (2 * h)
+        analytic = float(np.vdot(terms.gradient, direction))
+        assert abs(fd - analytic) <= 1e-6 * abs(analytic)
+
+
 def test_volume_and_area_gradients(egg):
     energy = ShellEnergy(egg, MATERIAL)
     rng = np.random.default_rng(4)

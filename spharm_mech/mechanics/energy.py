@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from spharm_mech.mechanics._shell_kernel import shell_terms
+from spharm_mech.mechanics._shell_kernel import add_volume_gradient, shell_terms, volume_sum
 from spharm_mech.mechanics.material import Material
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.geometry import surface_geometry
@@ -180,16 +180,14 @@ class ShellEnergy:
         EnergyTerms
         """
         d = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
-        strain, bending, grads, cross = self._grid_terms(d, gradient)
+        strain, bending, grads, cross, _ = self._grid_terms(d, gradient)
         penalty, contact_grads = contact(d, gradient) if contact is not None else (0.0, None)
         grad = None
         if gradient and contact_grads is None:
-            grad = self.grid.synthesize_adjoint_stack(grads, DERIVS[1:])
+            grad = self.grid.synthesize_adjoint_stack(grads[1:], DERIVS[1:])
         elif gradient:
-            full = np.zeros((6, *grads.shape[1:]))
-            full[1:] = grads
-            full[:3] += contact_grads
-            grad = self.grid.synthesize_adjoint_stack(full, DERIVS)
+            grads[:3] += contact_grads
+            grad = self.grid.synthesize_adjoint_stack(grads, DERIVS)
         # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
         enclosed = float(np.vdot(d[0], cross * self._pw)) * self.orientation / 3.0
         return EnergyTerms(strain + bending, strain, bending, grad, enclosed, penalty)
@@ -217,45 +215,36 @@ class ShellEnergy:
             The scale factor λ (the caller rebuilds ``y`` from ``z`` with it).
         """
         dz = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
-        centre = np.asarray(coeffs[0], dtype=float)[:, None, None]
-        offset = dz[0] - centre  # the value grid of z − c₀₀ (y_00 = 1)
-        cross_z = cross3(dz[1], dz[2])
+        centre = np.asarray(coeffs[0], dtype=float)  # c₀₀ (y_00 = 1)
         third = self.orientation / 3.0
-        vol_z = float(np.vdot(offset, cross_z * self._pw)) * third
+        vol_z = volume_sum(dz, centre, self._pw) * third
         if not vol_z > 0:
             nan = float("nan")
             return EnergyTerms(nan, nan, nan, None, nan), nan
         lam = float(np.cbrt(target_volume / vol_z))
-        dy = dz * lam  # derivatives of y; the value slot is rebuilt below
-        dy[0] = centre + lam * offset
-        cross_y = cross_z * lam**2
-        strain, bending, grads, _ = self._grid_terms(dy, gradient)
-        penalty, contact_grads = contact(dy, gradient) if contact is not None else (0.0, None)
+        # the kernel reads y's derivatives as lam × z's: no scaled copy of the grid fields
+        strain, bending, grads, _, inner = self._grid_terms(dz, gradient, scale=lam, cross=False)
+        penalty, contact_grads = 0.0, None
+        if contact is not None:
+            dy = dz * lam
+            dy[0] = centre[:, None, None] + lam * (dz[0] - centre[:, None, None])
+            penalty, contact_grads = contact(dy, gradient)
         grad = None
         if gradient:
-            value_grad = None
+            # inner = ⟨∂E/∂y, y − c₀₀⟩ through the grid (E does not depend on the value slot)
             if contact_grads is not None:
-                grads[:2] += contact_grads[1:]
-                value_grad = contact_grads[0]
-            # ⟨∂E/∂y, z − c₀₀⟩ through the grid: E does not depend on the value slot
-            inner = float(np.vdot(grads, dz[1:]))
-            if value_grad is not None:
-                inner += float(np.vdot(value_grad, offset))
-            coef = -inner * lam**2 / (3.0 * target_volume)
-            # the volume's grid gradients (value, θ, φ), scaled by coef, join λ·∂E/∂y
-            pw = self._pw * (coef * third)
-            combined = np.empty_like(dz)
-            combined[0] = cross_y * pw
-            if value_grad is not None:
-                combined[0] += lam * value_grad
-            combined[1:] = grads * lam
-            combined[1] += cross3(dy[2], dy[0]) * pw
-            combined[2] += cross3(dy[0], dy[1]) * pw
-            grad = self.grid.synthesize_adjoint_stack(combined, DERIVS)
+                grads[:3] += lam * contact_grads
+                inner += float(np.vdot(contact_grads[1:], dy[1:3]))
+                inner += float(np.vdot(contact_grads[0], dy[0] - centre[:, None, None]))
+            # dλ/dz = −λ² ∇V(y)/(3 V0): ∇_z E = λ ∂E/∂y + ⟨∂E/∂y, z − c⟩ dλ/dz, and
+            # ⟨∂E/∂y, z − c⟩ = inner / λ
+            coef = -inner * lam / (3.0 * target_volume)
+            add_volume_gradient(dz, centre, lam, self._pw * (coef * third), grads)
+            grad = self.grid.synthesize_adjoint_stack(grads, DERIVS)
         terms = EnergyTerms(strain + bending, strain, bending, grad, target_volume, penalty)
         return terms, lam
 
-    def _grid_terms(self, d: NDArray, gradient: bool):
+    def _grid_terms(self, d: NDArray, gradient: bool, *, scale: float = 1.0, cross: bool = True):
         """Strain and bending energy from the grid derivatives, and their grid gradients.
 
         One compiled pass over the nodes (:func:`~spharm_mech.mechanics._shell_kernel.shell_terms`).
@@ -263,15 +252,22 @@ class ShellEnergy:
         Parameters
         ----------
         d : (6, 3, nθ, nφ) float
-            Grid values of the :data:`DERIVS` of the deformed surface.
+            Grid values of the :data:`DERIVS` of a surface ``z``.
+        scale : float
+            The shell is ``y = c₀₀ + scale (z − c₀₀)`` (1: ``z`` itself).
+        cross : bool
+            Also return ``y_θ × y_φ``.
 
         Returns
         -------
         strain, bending : float
-        grads : (5, 3, nθ, nφ) float or None
-            ``∂E/∂(D S)`` for ``D`` in ``DERIVS[1:]`` (E does not depend on S itself).
-        cross : (3, nθ, nφ) float
-            ``S_θ × S_φ``.
+        grads : (6, 3, nθ, nφ) float or None
+            ``∂E/∂(D z)`` for ``D`` in ``DERIVS[1:]`` in slots 1–5; slot 0 is zero (E does
+            not depend on S itself).
+        cross : (3, nθ, nφ) float or None
+            ``y_θ × y_φ``.
+        inner : float
+            ``Σ ∂E/∂(D y)·(D y)`` (Pa·µm³), for the chain rule through ``scale``.
         """
         return shell_terms(
             d,
@@ -281,6 +277,8 @@ class ShellEnergy:
             strain=self.include_strain,
             bending=self.include_bending,
             gradient=gradient,
+            scale=scale,
+            with_cross=cross,
         )
 
 

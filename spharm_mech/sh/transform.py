@@ -21,6 +21,7 @@ import scipy.fft
 from numpy.typing import NDArray
 
 from spharm_mech.conventions import n_coefficients
+from spharm_mech.sh import _spectrum
 from spharm_mech.sh.basis import degree_order, legendre
 
 #: Derivative names accepted by :meth:`SHGrid.synthesize`: (θ order, φ order).
@@ -250,25 +251,13 @@ class SHGrid:
         """
         flat, _ = self._as_2d(coeffs)
         cos_part, sin_part = self._split(flat)
-        n_f = flat.shape[1]
         stacked = np.concatenate([cos_part, sin_part], axis=2)  # (K, L, 2F)
-        legendre_sums: dict[int, NDArray] = {}
+        orders, slot, phi_order = _spectrum.slots(tuple(DERIVATIVES[d] for d in derivatives))
+        sums = np.stack([self._legendre_table(t) @ stacked for t in orders])  # (T, K, j, 2F)
         n = self.n_phi
-        spectrum = np.zeros((len(derivatives), n_f, self.n_theta, n // 2 + 1), dtype=complex)
-        for i, d in enumerate(derivatives):
-            t_order, p_order = DERIVATIVES[d]
-            if t_order not in legendre_sums:
-                legendre_sums[t_order] = self._legendre_table(t_order) @ stacked  # (K, j, 2F)
-            ab = legendre_sums[t_order]
-            a, b = _phi_derivative(ab[:, :, :n_f], ab[:, :, n_f:], p_order)
-            # f(θ_j, φ) = Σ_K a_K cos Kφ + b_K sin Kφ  =  irfft of X_K = n/2 (a_K − i b_K)
-            # (X_0 = n a_0: the factor 2 is folded into the scaled table below)
-            target = spectrum[i, :, :, : self.lmax + 1]
-            target.real = a.transpose(2, 1, 0)
-            target.imag = b.transpose(2, 1, 0)
-        spectrum.real[..., : self.lmax + 1] *= self._spectrum_scale
-        spectrum.imag[..., : self.lmax + 1] *= -self._spectrum_scale
-        return scipy.fft.irfft(spectrum, n=n, axis=-1)
+        spectrum = np.empty((len(derivatives), flat.shape[1], self.n_theta, n // 2 + 1), complex)
+        _spectrum.fill_spectrum(sums, slot, phi_order, self._spectrum_scale, spectrum)
+        return scipy.fft.irfft(spectrum, n=n, axis=-1, overwrite_x=True)
 
     @cached_property
     def _spectrum_scale(self) -> NDArray[np.float64]:
@@ -360,18 +349,13 @@ class SHGrid:
         (ncoef, F) float
         """
         n_f = grid_values.shape[1]
-        spectrum = scipy.fft.rfft(grid_values, axis=-1)[..., : self.lmax + 1]  # (D, F, j, K)
-        by_order: dict[int, NDArray] = {}
-        for i, d in enumerate(derivatives):
-            part = spectrum[i].transpose(2, 1, 0)  # (K, j, F)
-            # Σ_k g_k cos Kφ_k = Re X_K, Σ_k g_k sin Kφ_k = −Im X_K
-            ga, gb = _phi_derivative_adjoint(part.real, -part.imag, DERIVATIVES[d][1])
-            t_order = DERIVATIVES[d][0]
-            ab = np.concatenate([ga, gb], axis=2)
-            by_order[t_order] = by_order[t_order] + ab if t_order in by_order else ab
-        total = 0.0
-        for t_order, ab in by_order.items():  # one Legendre product per θ-derivative order
-            total = total + self._legendre_table_t(t_order) @ ab
+        spectrum = scipy.fft.rfft(grid_values, axis=-1)  # (D, F, j, nφ/2+1)
+        orders, slot, phi_order = _spectrum.slots(tuple(DERIVATIVES[d] for d in derivatives))
+        by_order = np.zeros((len(orders), self.lmax + 1, self.n_theta, 2 * n_f))
+        _spectrum.gather_spectrum(spectrum, slot, phi_order, by_order)
+        total = self._legendre_table_t(orders[0]) @ by_order[0]
+        for t, part in zip(orders[1:], by_order[1:], strict=True):
+            total += self._legendre_table_t(t) @ part  # one Legendre product per θ order
         return self._merge(total[:, :, :n_f], total[:, :, n_f:])
 
 
@@ -384,14 +368,6 @@ def _phi_derivative(a: NDArray, b: NDArray, order: int) -> tuple[NDArray, NDArra
     k = _orders(a.shape[0])
     for _ in range(order):
         a, b = k * b, -k * a
-    return a, b
-
-
-def _phi_derivative_adjoint(a: NDArray, b: NDArray, order: int) -> tuple[NDArray, NDArray]:
-    """Transpose of :func:`_phi_derivative`."""
-    k = _orders(a.shape[0])
-    for _ in range(order):
-        a, b = -k * b, k * a
     return a, b
 
 
