@@ -69,7 +69,7 @@ def cli_stage_calls() -> set[tuple[str, str]]:
 
 def test_the_cli_package_calls_the_stage_functions_of_its_sub_commands():
     calls = cli_stage_calls()
-    sweep = {("spharm_mech.stages.sweep", "run_point"), ("spharm_mech.stages.sweep", "gather_sweep")}
+    sweep = {("spharm_mech.stages.sweep", name) for name in ("run_point", "gather_sweep")}
     assert sweep <= calls
     assert ("spharm_mech.stages.shapes", "measure_shape") in calls and len(calls) >= 20, calls
 
