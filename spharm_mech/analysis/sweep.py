@@ -22,6 +22,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from spharm_mech.io.figures import save_figure
+
 PathLike = str | os.PathLike
 
 #: Columns that describe the activity map (not "the other parameters" of a contrast).
@@ -60,9 +62,9 @@ def add_lmax_change(table: pd.DataFrame, axes: Sequence[str]) -> pd.DataFrame:
     keys = [a for a in axes if a != "lmax_fit" and a in table] + ["step"]
     for _, group in out.groupby(keys, sort=False, dropna=False):
         best = group.loc[group["lmax"].astype(float).idxmax()]
-        out.loc[group.index, "furrow_depth_change_with_lmax"] = (
-            group["furrow_depth"].astype(float) - float(best["furrow_depth"])
-        )
+        out.loc[group.index, "furrow_depth_change_with_lmax"] = group["furrow_depth"].astype(
+            float
+        ) - float(best["furrow_depth"])
         out.loc[group.index, "furrow_class_changes_with_lmax"] = (
             _furrow(group["furrow"]) != _furrow(pd.Series([best["furrow"]])).iloc[0]
         ).astype(str)
@@ -103,9 +105,7 @@ def plot_heatmaps(
     groups = list(table.groupby(facets, sort=False)) if facets else [((), table)]
     gammas = sorted(table["gamma"].dropna().unique())
     nrow, ncol = max(len(gammas), 1), len(groups)
-    fig, axs = plt.subplots(
-        nrow, ncol, figsize=(3.6 * ncol + 1, 3.0 * nrow + 0.6), squeeze=False
-    )
+    fig, axs = plt.subplots(nrow, ncol, figsize=(3.6 * ncol + 1, 3.0 * nrow + 0.6), squeeze=False)
     vmax = max(float(np.nanmax(table["furrow_depth"].to_numpy(dtype=float), initial=0)), 10.0)
     xs = list(dict.fromkeys(table[x].astype(str)))
     ys = list(dict.fromkeys(table[y].astype(str))) if y else [""]
@@ -126,11 +126,17 @@ def plot_heatmaps(
                     mark += "×"
                 dark = float(r["furrow_depth"]) < 0.6 * vmax  # viridis: dark below ~60 %
                 ax.text(
-                    xi, yi, f"{r['furrow_depth']:.1f}\n{mark}", ha="center", va="center",
-                    fontsize=7, color="w" if dark else "k",
+                    xi,
+                    yi,
+                    f"{r['furrow_depth']:.1f}\n{mark}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="w" if dark else "k",
                 )
-            image = ax.imshow(depth, origin="lower", cmap="viridis", vmin=0, vmax=vmax,
-                              aspect="auto")
+            image = ax.imshow(
+                depth, origin="lower", cmap="viridis", vmin=0, vmax=vmax, aspect="auto"
+            )
             ax.set_xticks(range(len(xs)), xs, fontsize=7, rotation=30)
             ax.set_yticks(range(len(ys)), ys, fontsize=7)
             ax.set_xlabel(x, fontsize=8)
@@ -139,11 +145,7 @@ def plot_heatmaps(
             ax.set_title(f"γ = {gamma:g}" + (f"\n{title}" if title else ""), fontsize=8)
     if image is not None:
         fig.colorbar(image, ax=axs, shrink=0.8, label="furrow depth (µm); F = furrow")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100, bbox_inches="tight")
 
 
 def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike) -> Path:
@@ -172,8 +174,10 @@ def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike
         for key, group in sub.groupby(keys, sort=False):
             key = key if isinstance(key, tuple) else (key,)
             group = group.sort_values("active_fraction")
-            label = ", ".join(f"{a}={v:g}" if isinstance(v, float) else f"{a}={v}"
-                              for a, v in zip(keys, key, strict=True))
+            label = ", ".join(
+                f"{a}={v:g}" if isinstance(v, float) else f"{a}={v}"
+                for a, v in zip(keys, key, strict=True)
+            )
             fx = 100 * group["active_fraction"].to_numpy(dtype=float)
             fy = group["furrow_depth"].to_numpy(dtype=float)
             (line,) = ax.plot(fx, fy, "-", lw=1, label=label)
@@ -186,12 +190,7 @@ def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike
         ax.set_title(f"{reading} stiffness")
         if sub.groupby(keys, sort=False).ngroups <= 16:  # beyond that a legend hides the data
             ax.legend(fontsize=6)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, tight_layout=True, dpi=100)
 
 
 def verdicts(table: pd.DataFrame, axes: Sequence[str]) -> list[str]:
@@ -249,8 +248,7 @@ def _contrast(every: pd.DataFrame, last: pd.DataFrame, others: list[str]) -> str
 
     def where(keys):
         text = "; ".join(
-            ", ".join(f"{a}={v}" for a, v in zip(others, k, strict=True)) or "all"
-            for k in keys[:4]
+            ", ".join(f"{a}={v}" for a, v in zip(others, k, strict=True)) or "all" for k in keys[:4]
         )
         return f" ({text}{'; ...' if len(keys) > 4 else ''})" if keys else ""
 

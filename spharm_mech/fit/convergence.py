@@ -23,6 +23,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from spharm_mech.fit.lsq import DEFAULT_SMOOTHING, normal_equations, solve_normal_equations
+from spharm_mech.io.figures import save_figure
 
 #: Lmax values of the default study (4…36 in steps of 2).
 DEFAULT_LMAXES = tuple(range(4, 37, 2))
@@ -121,12 +122,7 @@ def plot_convergence(table: pd.DataFrame, path: str | os.PathLike, *, title: str
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     ax.set_title(title or "SH series convergence vs input mesh")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, tight_layout=True)
 
 
 __all__ = ["DEFAULT_LMAXES", "convergence_study", "plot_convergence"]

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from spharm_mech.io.figures import save_figure
 from spharm_mech.surface.shape import SHShape
 
 
@@ -104,9 +105,4 @@ def plot_cross_sections(
         ax.set_xlabel("y (l-r, um)")
         ax.set_ylabel("z (d-v, um; ventral down)")
     axes[0][0].legend(markerscale=4, fontsize=8, loc="upper right")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, tight_layout=True, dpi=110)

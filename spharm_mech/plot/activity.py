@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from spharm_mech.io.figures import save_figure
 from spharm_mech.plot.view3d import draw_shaded
 from spharm_mech.sh.transform import SHGrid, evaluate
 from spharm_mech.surface.shape import SHShape
@@ -82,10 +83,7 @@ def plot_activity_chart(
     ax.set_xlim(0, 360)
     ax.set_title(title or "activity on the parameter sphere")
     fig.colorbar(mesh, ax=ax, label="activity")
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def _vertex_values(
@@ -158,10 +156,7 @@ def plot_activity_3d(
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, cax=fig.add_axes((0.88, 0.25, 0.03, 0.5)), label="activity")
     fig.suptitle(title or "activity on the surface")
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 __all__ = ["plot_activity_3d", "plot_activity_chart"]

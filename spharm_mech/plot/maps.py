@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from spharm_mech.io.figures import save_figure
 from spharm_mech.surface.shape import SHShape
 
 #: Quantities drawable besides the shape's own fields.
@@ -118,12 +119,7 @@ def plot_angular_maps(
         fig.colorbar(mappable, ax=ax, label=_UNITS.get(name, "expression"))
     for ax in axes.ravel()[len(names) :]:
         ax.set_visible(False)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, tight_layout=True)
 
 
 __all__ = ["DERIVED_QUANTITIES", "draw_angular_map", "grid_values", "plot_angular_maps"]

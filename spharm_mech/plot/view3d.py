@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from spharm_mech.io.figures import save_figure
 from spharm_mech.surface.shape import SHShape
 
 #: (title, elevation, azimuth) of the default panels; in the canonical frame
@@ -124,11 +125,7 @@ def plot_embryo_3d(
         f"{name}; outline {extent[0]:.0f} × {extent[1]:.0f} × {extent[2]:.0f} µm (x × y × z)",
         fontsize=10,
     )
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, bbox_inches="tight")
 
 
 __all__ = ["DEFAULT_VIEWS", "draw_shaded", "plot_embryo_3d", "vertex_values"]
