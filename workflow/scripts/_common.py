@@ -23,27 +23,17 @@ import json
 import os
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-
-THREAD_VARIABLES = (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "VECLIB_MAXIMUM_THREADS",
-    "NUMEXPR_NUM_THREADS",
-)
 
 
 def set_threads(n: int | None) -> None:
     """Let BLAS/OpenMP use ``n`` threads (None: ``$SPHARM_MECH_THREADS``, else 1).
 
-    The variables are set first (before numpy loads its BLAS), then
-    :func:`spharm_mech.threads.limit_threads` applies the count with threadpoolctl too.
+    :func:`spharm_mech.threads.limit_threads` sets the thread variables before it loads
+    numpy, then applies the count with threadpoolctl too.
     """
-    if n is not None:
-        for name in THREAD_VARIABLES:
-            os.environ[name] = str(max(1, int(n)))
+    # spharm_mech.threads imports nothing heavy at module level: numpy is not loaded yet
     from spharm_mech.threads import limit_threads
 
     limit_threads(None if n is None else max(1, int(n)))
@@ -142,6 +132,65 @@ def _exit_on(message: str | None) -> None:
         sys.exit(2)
 
 
+#: The positional inputs of the scripts on a simulated step: its reference and the step.
+REFERENCE = ("reference", "undeformed shape (a scenario's activity.shp3)")
+STEP = ("deformed", "a gamma step's shape.shp3")
+
+
+def positional_script(
+    description: str | None,
+    run: Callable[..., None],
+    inputs: Sequence[tuple[str, str]],
+    from_snakemake: Callable[[object, Callable[[str], None]], None] | str,
+    namespace: dict,
+    *,
+    output_help: str = "output folder",
+    params_help: str | None = None,
+) -> None:
+    """:func:`run_script` for a script whose command line is its input files in order,
+    ``-o/--output`` and, with ``params_help``, ``--params``.
+
+    By hand it calls ``run(*inputs, output, params, log)`` (``params`` from
+    :func:`load_params`; without ``params_help``: ``run(*inputs, output, log)``).
+
+    Parameters
+    ----------
+    inputs : sequence of (name, help)
+        The positional arguments.
+    from_snakemake : callable or str
+        ``(snakemake, log)``: the rule's call of ``run``. A string names the rule's
+        output file, for a rule without parameters whose inputs have the names of the
+        positional arguments: ``run(*inputs, output, log)``.
+    """
+    names = [name for name, _ in inputs]
+    if isinstance(from_snakemake, str):
+        output = from_snakemake
+
+        def from_snakemake(s, log: Callable[[str], None]) -> None:
+            run(*[getattr(s.input, name) for name in names], getattr(s.output, output), log)
+
+    def add_arguments(p: argparse.ArgumentParser) -> None:
+        for name, text in inputs:
+            p.add_argument(name, help=text)
+        p.add_argument("-o", "--output", required=True, help=output_help)
+        if params_help is not None:
+            p.add_argument("--params", help=params_help)
+
+    def from_args(a: argparse.Namespace, log: Callable[[str], None]) -> None:
+        files = [getattr(a, name) for name in names]
+        if params_help is None:
+            run(*files, a.output, log)
+        else:
+            run(*files, a.output, load_params(a.params), log)
+
+    run_script(description, add_arguments, from_args, from_snakemake, namespace)
+
+
+def output_folder(path: str | os.PathLike) -> str:
+    """The folder a rule's output file is written in (the stage writes the whole folder)."""
+    return str(Path(path).parent)
+
+
 def mirror_param(params: dict) -> bool | None:
     """The ``mirror`` parameter: whether the run imposed sagittal mirror symmetry.
 
@@ -151,6 +200,11 @@ def mirror_param(params: dict) -> bool | None:
     """
     value = params.get("mirror")
     return None if value is None else bool(value)
+
+
+def pop_mirror(params: dict) -> tuple[bool | None, dict]:
+    """``(mirror_param(params), the other parameters)``."""
+    return mirror_param(params), {k: v for k, v in params.items() if k != "mirror"}
 
 
 #: The optional ``--params`` keys every comparison script understands.
@@ -171,29 +225,14 @@ def registration_params(params: dict) -> tuple[dict, dict]:
     register the observations in memory
     (:func:`spharm_mech.stages.compare.observation_transform`).
     """
-    rest = dict(params)
+    mirror, rest = pop_mirror(params)
     keywords = {
-        "mirror": mirror_param(rest),
+        "mirror": mirror,
         "transform_path": rest.pop("transform", None),
         "sidecar": rest.pop("sidecar", None),
         "canonical": bool(rest.pop("canonical", False)),
     }
-    rest.pop("mirror", None)
     return rest, keywords
-
-
-def add_comparison_arguments(
-    p: argparse.ArgumentParser, observations: str, help_text: str, example: str
-) -> None:
-    """Positional reference, step and observations file, the output and ``--params``."""
-    p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
-    p.add_argument("deformed", help="a gamma step's shape.shp3")
-    p.add_argument(observations, help=help_text)
-    p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument(
-        "--params",
-        help=f"JSON object or file, e.g. {example}; optional keys: {COMPARISON_PARAMS_HELP}",
-    )
 
 
 def snakemake_comparison_params(s) -> dict:
@@ -204,3 +243,44 @@ def snakemake_comparison_params(s) -> dict:
         "sidecar": getattr(s.input, "sidecar", None),
         "canonical": s.params.canonical,
     }
+
+
+def comparison_script(
+    description: str | None,
+    run: Callable[..., None],
+    observations: tuple[str, str],
+    example: str,
+    namespace: dict,
+    *,
+    extra: Callable[[object], dict] | None = None,
+) -> None:
+    """:func:`positional_script` for a comparison of a step with observations.
+
+    By hand: ``reference deformed OBSERVATIONS -o FOLDER --params JSON``; from Snakemake:
+    the rule's inputs of those names, the folder of its ``metrics`` output and
+    :func:`snakemake_comparison_params` updated with ``extra(snakemake)``.
+
+    Parameters
+    ----------
+    run : callable
+        ``run(reference, deformed, observations, out_dir, params, log)``.
+    observations : (name, help)
+        The observations' argument and the rule's input of that name.
+    example : str
+        A ``--params`` example for the help.
+    """
+    name = observations[0]
+
+    def from_snakemake(s, log: Callable[[str], None]) -> None:
+        params = {**snakemake_comparison_params(s), **(extra(s) if extra else {})}
+        files = (s.input.reference, s.input.deformed, getattr(s.input, name))
+        run(*files, output_folder(s.output.metrics), params, log)
+
+    positional_script(
+        description,
+        run,
+        [REFERENCE, STEP, observations],
+        from_snakemake,
+        namespace,
+        params_help=f"JSON object or file, e.g. {example}; optional keys: {COMPARISON_PARAMS_HELP}",
+    )

@@ -5,15 +5,7 @@ with the rule's ``compare`` keys max_distance, n_boot, seed. Writes metrics.csv 
 cells.csv, report.json and anisotropy.png into the output folder.
 """
 
-from pathlib import Path
-
-from _common import (
-    add_comparison_arguments,
-    load_params,
-    registration_params,
-    run_script,
-    snakemake_comparison_params,
-)
+from _common import comparison_script, registration_params
 
 
 def run(reference: str, deformed: str, cells: str, out_dir: str, params: dict, log) -> None:
@@ -28,18 +20,10 @@ def run(reference: str, deformed: str, cells: str, out_dir: str, params: dict, l
     log(table.to_string())
 
 
-def _smk(s, log) -> None:
-    out_dir = str(Path(s.output.metrics).parent)
-    params = snakemake_comparison_params(s)
-    run(s.input.reference, s.input.deformed, s.input.cells, out_dir, params, log)
-
-
-run_script(
+comparison_script(
     __doc__,
-    lambda p: add_comparison_arguments(
-        p, "cells", "cells CSV (centroids + semi-axes or covariance)", '{"max_distance": 20}'
-    ),
-    lambda a, log: run(a.reference, a.deformed, a.cells, a.output, load_params(a.params), log),
-    _smk,
+    run,
+    ("cells", "cells CSV (centroids + semi-axes or covariance)"),
+    '{"max_distance": 20}',
     globals(),
 )

@@ -6,15 +6,7 @@ with the rule's ``compare`` block, ``dt`` (``analysis.dt``) and the samples tabl
 the figures (regions, flow, speed_histograms, rose, observed_interpolated).
 """
 
-from pathlib import Path
-
-from _common import (
-    add_comparison_arguments,
-    load_params,
-    registration_params,
-    run_script,
-    snakemake_comparison_params,
-)
+from _common import comparison_script, registration_params
 
 #: How to read the tracks file (the samples table's tracks_* columns).
 READ_KEYS = ("columns", "scale", "time_scale", "allow_2d")
@@ -35,18 +27,11 @@ def run(reference: str, deformed: str, tracks: str, out_dir: str, params: dict, 
     log(table.to_string())
 
 
-def _smk(s, log) -> None:
-    params = {**snakemake_comparison_params(s), "dt": s.params.dt, **s.params.tracks}
-    out_dir = str(Path(s.output.metrics).parent)
-    run(s.input.reference, s.input.deformed, s.input.tracks, out_dir, params, log)
-
-
-run_script(
+comparison_script(
     __doc__,
-    lambda p: add_comparison_arguments(
-        p, "tracks", "tracks CSV (TrackMate spots or track_id,t,x,y,z)", '{"t0": 0, "t1": 10}'
-    ),
-    lambda a, log: run(a.reference, a.deformed, a.tracks, a.output, load_params(a.params), log),
-    _smk,
+    run,
+    ("tracks", "tracks CSV (TrackMate spots or track_id,t,x,y,z)"),
+    '{"t0": 0, "t1": 10}',
     globals(),
+    extra=lambda s: {"dt": s.params.dt, **s.params.tracks},
 )

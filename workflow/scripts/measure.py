@@ -3,7 +3,7 @@ and the quadrature grid they converged on (n_theta, n_phi, oversampling).
 
 Calls :func:`spharm_mech.stages.shapes.measure_shape` (``spharm-mech measure --csv``)."""
 
-from _common import run_script
+from _common import positional_script
 
 
 def run(shape: str, table: str, log=print) -> None:
@@ -12,15 +12,7 @@ def run(shape: str, table: str, log=print) -> None:
     measure_shape(shape, table, log=log)
 
 
-def _args(p):
-    p.add_argument("shape", help="a .shp3 file")
-    p.add_argument("-o", "--output", required=True, help="output CSV")
+#: The positional input, also the rule's input of that name.
+INPUT = ("shape", "a .shp3 file")
 
-
-run_script(
-    __doc__,
-    _args,
-    lambda a, log: run(a.shape, a.output, log),
-    lambda s, log: run(s.input.shape, s.output.table, log),
-    globals(),
-)
+positional_script(__doc__, run, [INPUT], "table", globals(), output_help="output CSV")

@@ -5,9 +5,7 @@ the rule's ``analysis`` block. Writes fields.csv, indicators.json, flow.png and
 anisotropy.png into the output folder.
 """
 
-from pathlib import Path
-
-from _common import load_params, mirror_param, run_script
+from _common import REFERENCE, STEP, output_folder, pop_mirror, positional_script
 
 
 def run(reference: str, deformed: str, out_dir: str, params: dict, log=print) -> None:
@@ -15,33 +13,23 @@ def run(reference: str, deformed: str, out_dir: str, params: dict, log=print) ->
     from spharm_mech.stages.analysis import predict_fields
     from spharm_mech.stages.config import config_from, given
 
-    mirror = mirror_param(params)
-    config = config_from(PredictConfig, {k: v for k, v in params.items() if k != "mirror"})
+    mirror, rest = pop_mirror(params)
+    config = config_from(PredictConfig, rest)
     predict_fields(reference, deformed, out_dir, **given(config), mirror=mirror, log=log)
 
 
-def _args(p):
-    p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
-    p.add_argument("deformed", help="a gamma step's shape.shp3")
-    p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument(
-        "--params",
-        help='JSON object or file, e.g. {"dt": 10, "level": 5}; optional key: mirror '
-        "(true/false: the simulation imposed sagittal mirror symmetry; default: as the "
-        "step's sidecar says)",
-    )
+def _smk(s, log) -> None:
+    params = {**s.params.analysis, "mirror": s.params.mirror}
+    run(s.input.reference, s.input.deformed, output_folder(s.output.fields), params, log)
 
 
-run_script(
+positional_script(
     __doc__,
-    _args,
-    lambda a, log: run(a.reference, a.deformed, a.output, load_params(a.params), log),
-    lambda s, log: run(
-        s.input.reference,
-        s.input.deformed,
-        str(Path(s.output.fields).parent),
-        {**s.params.analysis, "mirror": s.params.mirror},
-        log,
-    ),
+    run,
+    [REFERENCE, STEP],
+    _smk,
     globals(),
+    params_help='JSON object or file, e.g. {"dt": 10, "level": 5}; optional key: mirror '
+    "(true/false: the simulation imposed sagittal mirror symmetry; default: as the "
+    "step's sidecar says)",
 )

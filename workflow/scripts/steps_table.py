@@ -2,7 +2,7 @@
 
 Calls :func:`spharm_mech.stages.scenario.steps_table` (``spharm-mech steps-table``)."""
 
-from _common import run_script
+from _common import positional_script
 
 
 def run(summary: str, table: str, log=print) -> None:
@@ -11,15 +11,7 @@ def run(summary: str, table: str, log=print) -> None:
     steps_table(summary, table, log=log)
 
 
-def _args(p):
-    p.add_argument("summary", help="a scenario's summary.json")
-    p.add_argument("-o", "--output", required=True, help="output CSV")
+#: The positional input, also the rule's input of that name.
+INPUT = ("summary", "a scenario's summary.json")
 
-
-run_script(
-    __doc__,
-    _args,
-    lambda a, log: run(a.summary, a.output, log),
-    lambda s, log: run(s.input.summary, s.output.table, log),
-    globals(),
-)
+positional_script(__doc__, run, [INPUT], "table", globals(), output_help="output CSV")

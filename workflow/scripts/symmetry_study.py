@@ -7,9 +7,7 @@ Snakemake the config the rule passes, in memory (the stage records it in
 symmetry/simulation.yaml). Writes replicates.csv, summary.csv, summary.json, symmetry.png.
 """
 
-from pathlib import Path
-
-from _common import load_params, run_script
+from _common import output_folder, positional_script
 
 
 def run(shape: str, simulation, out_dir: str, params: dict, log=print) -> None:
@@ -26,23 +24,20 @@ def run(shape: str, simulation, out_dir: str, params: dict, log=print) -> None:
     log(summary.to_string())
 
 
-def _args(p):
-    p.add_argument("shape", help="a sample's canonical shape.shp3 (with gene fields)")
-    p.add_argument("simulation", help="a scenario's simulation.yaml")
-    p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument("--params", help='JSON object or file, e.g. {"replicates": 2, "dt": 10}')
+def _smk(s, log) -> None:
+    params = {**s.params.symmetry, "dt": s.params.dt}
+    out_dir = output_folder(s.output.summary)
+    run(s.input.shape, dict(s.params.simulation), out_dir, params, log)
 
 
-run_script(
+positional_script(
     __doc__,
-    _args,
-    lambda a, log: run(a.shape, a.simulation, a.output, load_params(a.params), log),
-    lambda s, log: run(
-        s.input.shape,
-        dict(s.params.simulation),
-        str(Path(s.output.summary).parent),
-        {**s.params.symmetry, "dt": s.params.dt},
-        log,
-    ),
+    run,
+    [
+        ("shape", "a sample's canonical shape.shp3 (with gene fields)"),
+        ("simulation", "a scenario's simulation.yaml"),
+    ],
+    _smk,
     globals(),
+    params_help='JSON object or file, e.g. {"replicates": 2, "dt": 10}',
 )

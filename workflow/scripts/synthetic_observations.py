@@ -6,9 +6,7 @@ must be a different run from the one the observations are compared with; every o
 says source = synthetic.
 """
 
-from pathlib import Path
-
-from _common import load_params, mirror_param, run_script
+from _common import REFERENCE, output_folder, pop_mirror, positional_script
 
 
 def run(reference: str, truth: str, out_dir: str, params: dict, log=print) -> None:
@@ -16,29 +14,21 @@ def run(reference: str, truth: str, out_dir: str, params: dict, log=print) -> No
     from spharm_mech.stages.analysis import make_synthetic
     from spharm_mech.stages.config import config_from, given
 
-    mirror = mirror_param(params)
-    rest = {k: v for k, v in params.items() if k != "mirror"}
+    mirror, rest = pop_mirror(params)
     config = config_from(ObservationsConfig, rest, "observations")
     make_synthetic(reference, truth, out_dir, **given(config), mirror=mirror, log=log)
 
 
-def _args(p):
-    p.add_argument("reference", help="undeformed shape (a scenario's activity.shp3)")
-    p.add_argument("truth", help="the deformed shape the observations follow")
-    p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument("--params", help='JSON object or file, e.g. {"n_tracks": 300}')
+def _smk(s, log) -> None:
+    params = {**s.params.observations, "mirror": s.params.mirror}
+    run(s.input.reference, s.input.truth, output_folder(s.output.tracks), params, log)
 
 
-run_script(
+positional_script(
     __doc__,
-    _args,
-    lambda a, log: run(a.reference, a.truth, a.output, load_params(a.params), log),
-    lambda s, log: run(
-        s.input.reference,
-        s.input.truth,
-        str(Path(s.output.tracks).parent),
-        {**s.params.observations, "mirror": s.params.mirror},
-        log,
-    ),
+    run,
+    [REFERENCE, ("truth", "the deformed shape the observations follow")],
+    _smk,
     globals(),
+    params_help='JSON object or file, e.g. {"n_tracks": 300}',
 )
