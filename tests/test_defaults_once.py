@@ -277,12 +277,10 @@ def test_lower_layer_defaults_equal_the_dataclasses():
     """Functions below the stages keep keyword defaults of their own; they must agree."""
     import inspect
 
-    from spharm_mech.analysis import observations
-    from spharm_mech.analysis.config import CompareConfig
     from spharm_mech.stages.config import SyntheticConfig
     from spharm_mech.synthetic.embryo import synthetic_embryo
 
-    assert observations.DEFAULT_MAX_DISTANCE == CompareConfig.max_distance
+    # (observations.DEFAULT_MAX_DISTANCE is CompareConfig.max_distance itself now)
     signature = inspect.signature(synthetic_embryo).parameters
     for key, value in _field_defaults(SyntheticConfig).items():
         if key not in FACE_ONLY["synthetic"]:

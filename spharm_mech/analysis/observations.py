@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from spharm_mech.analysis.config import CompareConfig
 from spharm_mech.analysis.flow import Projection, project_to_surface, projection_mesh
 from spharm_mech.errors import InputError
 
@@ -38,8 +39,9 @@ from spharm_mech.io.transform import read_transform, transform_from_dict  # noqa
 from spharm_mech.surface.registration import RigidTransform, rigid_register
 from spharm_mech.surface.shape import SHShape, Triangulation
 
-#: Default distance (µm) beyond which a point is "far from the surface".
-DEFAULT_MAX_DISTANCE = 20.0
+#: Default distance (µm) beyond which a point is "far from the surface": the ``compare``
+#: block's, stated once in :class:`~spharm_mech.analysis.config.CompareConfig`.
+DEFAULT_MAX_DISTANCE = CompareConfig.max_distance
 
 
 # -- checks ------------------------------------------------------------------------------
