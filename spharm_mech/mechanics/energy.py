@@ -49,8 +49,9 @@ class EnergyTerms:
 
 
 #: A contact term evaluated on the energy's own grid (no extra transforms):
-#: ``term(d, gradient) -> (value, grads)`` with ``d`` the (6, 3, nθ, nφ) derivative stack
-#: of the shell (:data:`DERIVS`) and ``grads`` None or (3, 3, nθ, nφ): ∂value/∂(S, S_θ, S_φ).
+#: ``term(d, gradient) -> (value, grads)`` with ``d`` the (≥3, 3, nθ, nφ) derivative stack
+#: of the shell (:data:`DERIVS`; a term reads S, S_θ and S_φ only) and ``grads`` None or
+#: (3, 3, nθ, nφ): ∂value/∂(S, S_θ, S_φ).
 ContactTerm = Callable[[NDArray, bool], tuple[float, NDArray | None]]
 
 
@@ -226,8 +227,9 @@ class ShellEnergy:
         strain, bending, grads, _, inner = self._grid_terms(dz, gradient, scale=lam, cross=False)
         penalty, contact_grads = 0.0, None
         if contact is not None:
-            dy = dz * lam
-            dy[0] = centre[:, None, None] + lam * (dz[0] - centre[:, None, None])
+            # contact reads the value and first derivatives only: build just those of y
+            dy = dz[:3] * lam
+            dy[0] += (1.0 - lam) * centre[:, None, None]
             penalty, contact_grads = contact(dy, gradient)
         grad = None
         if gradient:
