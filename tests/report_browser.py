@@ -164,6 +164,15 @@ class Chromium:
             time.sleep(0.05)
         raise TimeoutError(f"never true in the page: {expression}")
 
+    def wait_painted(self, image: str = "null") -> None:
+        """Return once the page has painted a frame after what it laid out so far.
+
+        ``image``: a JavaScript expression for an ``<img>`` (or null) decoded first. The
+        first of two animation frames runs before the next paint, the second after it;
+        the wait is bounded by the client's timeout (:meth:`send`).
+        """
+        self.evaluate(_PAINTED % image, await_promise=True)
+
     def click(self, x: float, y: float) -> None:
         """A real left click (mouse down and up) at viewport coordinates."""
         for kind in ("mousePressed", "mouseReleased"):
@@ -215,14 +224,28 @@ _CENTRE = """(() => {
 })()"""
 
 # the figure the content pane displays: an <img> with an embedded PNG (the logo is SVG)
-_FIGURE = """(() => {
-  const img = Array.from(document.querySelectorAll('#app img'))
-    .find(i => i.src.startsWith('data:image/png'));
+_FIGURE_IMG = (
+    "Array.from(document.querySelectorAll('#app img'))"
+    ".find(i => i.src.startsWith('data:image/png'))"
+)
+_FIGURE = (
+    "(() => {\n  const img = "
+    + _FIGURE_IMG
+    + """;
   if (!img || !img.complete || img.naturalWidth === 0) return null;
   const r = img.getBoundingClientRect();
   return {natural: [img.naturalWidth, img.naturalHeight],
           rect: [r.x, r.y, r.width, r.height],
           filename: (img.src.match(/filename=([^;,]*)/) || [null, null])[1]};
+})()"""
+)
+
+# resolves once an <img> (or null) is decoded and a frame has been painted after that
+_PAINTED = """(async () => {
+  const img = %s;
+  if (img) await img.decode();
+  await new Promise(painted => requestAnimationFrame(() => requestAnimationFrame(painted)));
+  return true;
 })()"""
 
 # every PNG result of the report, decoded by the browser from its data: URI
@@ -278,7 +301,7 @@ def show_figure(
             except TimeoutError:
                 if attempt == 3:
                     raise
-    time.sleep(0.2)  # let the frame with the image be painted
+    browser.wait_painted(_FIGURE_IMG)  # the frame with the image, not a guessed delay
     return browser.evaluate(_FIGURE)
 
 
