@@ -193,22 +193,20 @@ def _shape_ok(shape) -> None:
     assert all(np.isfinite(v).all() for v in shape.fields.values())
 
 
+#: Reader, sample, suffix and check of the formats fuzzed alike.
+FORMATS = {
+    "points_table": (read_table_points, POINTS, ".csv", _points_ok),
+    "gene_table": (read_gene_table, GENES, ".tsv", _genes_ok),
+    "shp3": (read_shp3, SHP3, ".shp3", _shape_ok),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FORMATS))
 @FUZZ
-@given(blob=mutated(POINTS))
-def test_fuzz_points_table(blob):
-    _check(read_table_points, blob, ".csv", _points_ok)
-
-
-@FUZZ
-@given(blob=mutated(GENES))
-def test_fuzz_gene_table(blob):
-    _check(read_gene_table, blob, ".tsv", _genes_ok)
-
-
-@FUZZ
-@given(blob=mutated(SHP3))
-def test_fuzz_shp3(blob):
-    _check(read_shp3, blob, ".shp3", _shape_ok)
+@given(data=st.data())
+def test_fuzz_format(name, data):
+    read, sample, suffix, verify = FORMATS[name]
+    _check(read, data.draw(mutated(sample)), suffix, verify)
 
 
 @FUZZ
