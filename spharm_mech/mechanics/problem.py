@@ -1,12 +1,13 @@
 """What the solver really minimises: reference shape, grid, activity and C0 per γ step.
 
 :func:`build_problem` turns (shape, activity on the shape's default grid, config) into a
-:class:`MechanicsProblem`, the same way :func:`spharm_mech.mechanics.simulate.simulate`
-does before it starts solving: the reference is the sagittal mirror projection of the
+:class:`MechanicsProblem` with the function :func:`spharm_mech.mechanics.simulate.simulate`
+uses before it starts solving (:func:`~spharm_mech.mechanics.step_fields.solver_inputs`):
+the reference is the sagittal mirror projection of the
 shape when ``config.mirror`` (:func:`~spharm_mech.surface.align.symmetrize`), the
 activity is clipped to [0, 1] and mirror-averaged on the grid, ``C_ref`` is taken from the
 reference's mean curvature over the active region, and C0 per γ step follows
-:func:`~spharm_mech.mechanics.simulate.preferred_curvature`.
+:func:`~spharm_mech.mechanics.step_fields.preferred_curvature`.
 
 :meth:`MechanicsProblem.save` writes those arrays with their grid definition to a
 ``solver_grid.npz`` (keys in :data:`SOLVER_GRID_KEYS`); together with the reference
@@ -29,16 +30,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.errors import InputError
-from spharm_mech.mechanics.energy import ShellEnergy, volume
+from spharm_mech.mechanics.energy import ShellEnergy
 from spharm_mech.mechanics.material import Material
-from spharm_mech.mechanics.simulate import (
-    SimulationConfig,
-    preferred_curvature,
-    solver_grid,
-    step_fields,
-)
+from spharm_mech.mechanics.settings import SimulationConfig
+from spharm_mech.mechanics.step_fields import StepFields, preferred_curvature, solver_inputs
 from spharm_mech.sh.transform import SHGrid
-from spharm_mech.surface.align import symmetrize
 from spharm_mech.surface.shape import SHShape
 
 #: Format tag stored in ``solver_grid.npz`` (bump when keys change meaning).
@@ -79,8 +75,12 @@ SOLVER_GRID_KEYS = {
 
 
 @dataclass(frozen=True)
-class MechanicsProblem:
+class MechanicsProblem(StepFields):
     """The exact inputs of the γ-step minimisations (arrays on ``grid``).
+
+    The per-node fields are those of :class:`~spharm_mech.mechanics.step_fields.StepFields`
+    (activity, layers, C_ref and its grid, H0, stiffness scales, the events' γ shares and
+    λ_e); besides them:
 
     Attributes
     ----------
@@ -88,24 +88,10 @@ class MechanicsProblem:
         Undeformed shape the steps deform (mirror projection when ``mirror``), µm.
     grid : SHGrid
         The solver's quadrature grid.
-    activity : (nθ, nφ) float
-        Activity in [0, 1] as used (the union of the events' maps; clipped, mirror-averaged
-        when ``mirror``).
-    layers : (E, nθ, nφ) float
-        Each event's map as used (clipped, mirror-averaged).
-    reference_mean_curvature : (nθ, nφ) float
-        H0 of the reference (1/µm).
-    c_ref : float
-        Reference curvature (1/µm) before the events' γ shares.
-    c_ref_grid : (nθ, nφ) float
-        C_ref per node: ``c_ref`` times each node's share of the step's γ (equal to
-        ``c_ref`` everywhere unless events set their own γ).
     gammas : (n_steps,) float
         γ of each step (the config's steps; after a run, of each step folder).
     preferred_curvatures : (n_steps, nθ, nφ) float
         C0 per step (1/µm); :meth:`preferred_curvature_at` gives it at any γ.
-    bending_scale, stretch_scale : (nθ, nφ) float
-        Multipliers of k_b and of (μ, K).
     material : Material
     target_volume : float
         Volume of the reference (µm³), held fixed by the solver.
@@ -113,21 +99,12 @@ class MechanicsProblem:
     mirror, legacy_stiffness : bool
     stiffness_ratio, stretch_ratio : float
         The config's λ and λ_s.
-    event_gamma_share, event_stiffness_ratio : (E,) float
-        Each event's γ_e / γ_last (1: the step's γ) and λ_e.
     """
 
     reference: SHShape
     grid: SHGrid
-    activity: NDArray[np.float64]
-    layers: NDArray[np.float64]
-    reference_mean_curvature: NDArray[np.float64]
-    c_ref: float
-    c_ref_grid: NDArray[np.float64]
     gammas: NDArray[np.float64]
     preferred_curvatures: NDArray[np.float64]
-    bending_scale: NDArray[np.float64]
-    stretch_scale: NDArray[np.float64]
     material: Material
     target_volume: float
     curvature_mode: str
@@ -135,8 +112,6 @@ class MechanicsProblem:
     legacy_stiffness: bool
     stiffness_ratio: float
     stretch_ratio: float
-    event_gamma_share: NDArray[np.float64]
-    event_stiffness_ratio: NDArray[np.float64]
 
     @property
     def n_steps(self) -> int:
@@ -244,37 +219,22 @@ def build_problem(
     MechanicsProblem
     """
     config = config or SimulationConfig()
-    reference = symmetrize(shape) if config.mirror else shape.copy()
-    grid = solver_grid(reference.lmax, config)
-    probe = ShellEnergy(reference.coeffs, config.material, grid=grid)
     # the same function simulate() uses, so the file holds exactly what the solver used
-    fields = step_fields(probe, activity, events, config)
-    activity, layers, h0 = fields.activity, fields.layers, fields.reference_mean_curvature
-    c_ref, c_ref_grid = fields.c_ref, fields.c_ref_grid
-    bending_scale, stretch_scale = fields.bending_scale, fields.stretch_scale
-    geometry = probe.reference
-    target = volume(reference.coeffs, grid, geometry.orientation, gradient=False)[0]
+    inputs = solver_inputs(shape.copy(), activity, config, events)
+    fields = inputs.fields
     return MechanicsProblem(
-        reference=reference,
-        grid=grid,
-        activity=activity,
-        layers=layers,
-        reference_mean_curvature=h0,
-        c_ref=c_ref,
-        c_ref_grid=c_ref_grid,
+        **{f.name: getattr(fields, f.name) for f in dataclasses.fields(StepFields)},
+        reference=inputs.reference,
+        grid=inputs.grid,
         gammas=np.zeros(0),
-        preferred_curvatures=np.zeros((0, *h0.shape)),
-        bending_scale=bending_scale,
-        stretch_scale=stretch_scale,
+        preferred_curvatures=np.zeros((0, *fields.activity.shape)),
         material=config.material,
-        target_volume=float(target),
+        target_volume=float(inputs.target_volume),
         curvature_mode=config.curvature_mode,
         mirror=bool(config.mirror),
         legacy_stiffness=bool(config.legacy_stiffness),
         stiffness_ratio=float(config.stiffness_ratio),
         stretch_ratio=float(config.stretch_ratio),
-        event_gamma_share=fields.event_gamma_share,
-        event_stiffness_ratio=fields.event_stiffness_ratio,
     ).for_steps(config.gamma_steps)
 
 
