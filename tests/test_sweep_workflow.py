@@ -6,9 +6,7 @@ row reproduced by a separate run of its script, only changed points rerun, resum
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -16,7 +14,16 @@ import time
 import pandas as pd
 import pytest
 import yaml
-from test_workflow import ROOT, TEST_CONFIG, new_workdir, overlay, snakemake, snakemake_command
+from _workflow_helpers import (
+    ROOT,
+    TEST_CONFIG,
+    finished_run,
+    interrupted,
+    new_workdir,
+    overlay,
+    snakemake,
+    snakemake_command,
+)
 
 from spharm_mech import sweep_config as swc
 from spharm_mech.stages.sweep import PARAMETER_COLUMNS, RESULT_COLUMNS
@@ -95,10 +102,9 @@ def test_bad_sweeps_name_the_sweep_and_key(spec, message):
 # ------------------------------------------------------------------------ the tiny sweep
 @pytest.fixture(scope="module")
 def sweep_run(tmp_path_factory):
-    work = new_workdir(tmp_path_factory.mktemp("sweep") / "run")
-    res = snakemake(work, TABLE, configfiles=CONFIGS)
-    assert res.returncode == 0, res.stderr[-4000:]
-    return work
+    return finished_run(
+        new_workdir(tmp_path_factory.mktemp("sweep") / "run"), TABLE, configfiles=CONFIGS
+    )
 
 
 def test_table_schema_and_numbers(sweep_run):
@@ -202,24 +208,18 @@ def test_a_killed_sweep_resumes_and_keeps_finished_points(sweep_run, tmp_path):
         shutil.rmtree(points / pid)
     (work / TABLE).unlink()
     kept = {pid: (points / pid / "table.csv").stat().st_mtime_ns for pid in table["point"][2:]}
-    log = open(tmp_path / "killed.log", "w")  # noqa: SIM115 - closed below
-    cmd = snakemake_command(work, TABLE, configfiles=CONFIGS)
-    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    try:
-        t0 = time.monotonic()
+
+    def point_started(proc) -> None:
         # reference.shp3 is written just before the solver starts (seconds of work follow):
         # the point is certainly mid-run then, with no guessed sleep
+        t0 = time.monotonic()
         while not any((points / pid / "run" / "reference.shp3").exists() for pid in removed):
             assert proc.poll() is None, "snakemake ended before a point started"
             assert time.monotonic() - t0 < 120, "no sweep point started"
             time.sleep(0.05)  # polling interval
-        os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        log.close()
+
+    cmd = snakemake_command(work, TABLE, configfiles=CONFIGS)
+    proc, _ = interrupted(cmd, tmp_path / "killed.log", point_started)
     assert proc.returncode != 0
     assert not any((points / pid / "table.csv").exists() for pid in removed)
     res = snakemake(work, TABLE, "--rerun-incomplete", configfiles=CONFIGS)

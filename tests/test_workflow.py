@@ -20,66 +20,20 @@ import pandas as pd
 import pytest
 import report_browser
 import yaml
-
-ROOT = Path(__file__).resolve().parents[1]
-SNAKEFILE = ROOT / "Snakefile"
-TEST_CONFIG = ROOT / "config" / "test.yaml"
-
-
-def snakemake_command(workdir: Path, *args: str, configfiles=(TEST_CONFIG,)) -> list[str]:
-    """``python -m snakemake ARGS`` on this repository's Snakefile in ``workdir``, 2 cores."""
-    return [
-        sys.executable,
-        "-m",
-        "snakemake",
-        *args,
-        "--snakefile",
-        str(SNAKEFILE),
-        "--directory",
-        str(workdir),
-        "--cores",
-        "2",
-        "--configfile",
-        *[str(c) for c in configfiles],
-    ]
-
-
-def snakemake(workdir: Path, *args: str, configfiles=(TEST_CONFIG,), timeout=240):
-    cmd = snakemake_command(workdir, *args, configfiles=configfiles)
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-
-
-def job_counts(output: str) -> dict[str, int]:
-    """The 'Job stats' table of a (dry) run as {rule: count}."""
-    counts: dict[str, int] = {}
-    block = output.split("Job stats:")[1] if "Job stats:" in output else ""
-    for line in block.splitlines()[3:]:
-        m = re.match(r"^(\S+)\s+(\d+)$", line.strip())
-        if not m:
-            break
-        counts[m.group(1)] = int(m.group(2))
-    counts.pop("total", None)
-    return counts
-
-
-def new_workdir(tmp: Path) -> Path:
-    tmp.mkdir(parents=True, exist_ok=True)
-    shutil.copytree(ROOT / "config", tmp / "config")
-    return tmp
-
-
-def overlay(tmp: Path, name: str, data: dict) -> Path:
-    path = tmp / name
-    path.write_text(yaml.safe_dump(data))
-    return path
+from _workflow_helpers import (
+    ROOT,
+    TEST_CONFIG,
+    finished_run,
+    job_counts,
+    new_workdir,
+    overlay,
+    snakemake,
+)
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    work = new_workdir(tmp_path_factory.mktemp("wf") / "run")
-    res = snakemake(work)
-    assert res.returncode == 0, res.stderr[-4000:]
-    return work
+    return finished_run(new_workdir(tmp_path_factory.mktemp("wf") / "run"))
 
 
 @pytest.fixture(scope="module")

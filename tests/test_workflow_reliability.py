@@ -14,8 +14,6 @@ content).
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import time
 from pathlib import Path
@@ -23,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from test_workflow import new_workdir, snakemake, snakemake_command
+from _workflow_helpers import finished_run, interrupted, new_workdir, snakemake, snakemake_command
 
 SKIP_DIRS = ("logs", "benchmarks")
 
@@ -80,16 +78,11 @@ def assert_same_results(a: Path, b: Path) -> dict[str, int]:
 
 @pytest.fixture(scope="module")
 def reference_run(tmp_path_factory):
-    work = new_workdir(tmp_path_factory.mktemp("reliability") / "reference")
-    res = snakemake(work)
-    assert res.returncode == 0, res.stderr[-4000:]
-    return work
+    return finished_run(new_workdir(tmp_path_factory.mktemp("reliability") / "reference"))
 
 
 def test_two_runs_from_scratch_give_identical_results(reference_run, tmp_path):
-    work = new_workdir(tmp_path / "again")
-    res = snakemake(work)
-    assert res.returncode == 0, res.stderr[-4000:]
+    work = finished_run(new_workdir(tmp_path / "again"))
     counts = assert_same_results(reference_run, work)
     # the numeric outputs are all there: shapes, meshes, tables, viewers, summaries
     names = set(_result_files(work))
@@ -127,19 +120,11 @@ def _wait_for_simulate(work: Path, proc: subprocess.Popen, timeout: float = 150.
 
 def test_interrupted_simulate_resumes_to_identical_results(reference_run, tmp_path):
     work = new_workdir(tmp_path / "interrupted")
-    log = open(tmp_path / "interrupted.log", "w")  # noqa: SIM115 - closed below
-    proc = subprocess.Popen(
-        snakemake_command(work), stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+    proc, scenario = interrupted(
+        snakemake_command(work),
+        tmp_path / "interrupted.log",
+        lambda proc: _wait_for_simulate(work, proc),
     )
-    try:
-        scenario = _wait_for_simulate(work, proc)
-        os.killpg(proc.pid, signal.SIGTERM)  # snakemake and its job, as a terminal would
-        proc.wait(timeout=60)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        log.close()
     text = (tmp_path / "interrupted.log").read_text()
     assert proc.returncode != 0, text[-3000:]
     assert f"Error in rule simulate_{scenario}" in text and "SIGTERM" in text, text[-3000:]
