@@ -23,9 +23,7 @@ from spharm_mech.reconstruct.mesh_io import from_open3d, load_mesh, to_open3d
 # the measures are stated once in surface/mesh.py; their names stay importable from here
 from spharm_mech.surface.mesh import (
     edge_stats,
-    euler_characteristic,
     mesh_area,
-    n_components,
     signed_volume,
     triangle_quality,
 )
@@ -38,8 +36,6 @@ __all__ = [
     "mesh_area",
     "signed_volume",
     "edge_stats",
-    "euler_characteristic",
-    "n_components",
     "boundary_loops",
     "close_holes",
     "clean_mesh",
