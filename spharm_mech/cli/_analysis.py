@@ -10,6 +10,7 @@ from spharm_mech.cli._common import (
     add_output,
     add_reference_arguments,
     add_track_columns,
+    given,
     to_stderr,
 )
 from spharm_mech.stages.config import (
@@ -24,12 +25,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     from spharm_mech.stages.analysis import predict_fields
 
     predict_fields(
-        args.reference,
-        args.deformed,
-        args.output,
-        dt=args.dt,
-        level=args.level,
-        mirror=args.mirror,
+        args.reference, args.deformed, args.output, **given(args, "dt", "level", "mirror")
     )
     print(f"predicted flow and anisotropy: {args.output}")
     return 0
@@ -39,12 +35,7 @@ def _comparison_kwargs(args: argparse.Namespace) -> dict:
     """The keywords both comparisons take: registration, bootstrap, mirror, log."""
     return {
         "transform_path": args.transform,
-        "sidecar": args.sidecar,
-        "canonical": args.canonical,
-        "max_distance": args.max_distance,
-        "n_boot": args.n_boot,
-        "seed": args.seed,
-        "mirror": args.mirror,
+        **given(args, "sidecar", "canonical", "max_distance", "n_boot", "seed", "mirror"),
         "log": to_stderr,  # warnings (e.g. "assuming 1 min per frame") reach the console
     }
 
@@ -71,13 +62,9 @@ def cmd_compare_tracks(args: argparse.Namespace) -> int:
         args.deformed,
         args.tracks,
         args.output,
-        t0=args.t0,
-        t1=args.t1,
         use_frames=args.frames or None,
-        minutes_per_unit=args.minutes_per_unit,
+        **given(args, "t0", "t1", "minutes_per_unit", "dt_sim", "regions"),
         **_track_option_kwargs(args),
-        dt_sim=args.dt_sim,
-        regions=args.regions,
         **_comparison_kwargs(args),
     )
     print(f"flow comparison: {args.output}")
@@ -87,14 +74,8 @@ def cmd_compare_tracks(args: argparse.Namespace) -> int:
 def cmd_compare_cells(args: argparse.Namespace) -> int:
     from spharm_mech.stages.compare import compare_cells
 
-    compare_cells(
-        args.reference,
-        args.deformed,
-        args.cells,
-        args.output,
-        scale=args.scale,
-        **_comparison_kwargs(args),
-    )
+    files = (args.reference, args.deformed, args.cells, args.output)
+    compare_cells(*files, scale=args.scale, **_comparison_kwargs(args))
     print(f"anisotropy comparison: {args.output}")
     return 0
 
@@ -102,17 +83,8 @@ def cmd_compare_cells(args: argparse.Namespace) -> int:
 def cmd_synthetic_observations(args: argparse.Namespace) -> int:
     from spharm_mech.stages.analysis import make_synthetic
 
-    make_synthetic(
-        args.reference,
-        args.truth,
-        args.output,
-        n_tracks=args.n_tracks,
-        n_cells=args.n_cells,
-        noise=args.noise,
-        cell_noise=args.cell_noise,
-        seed=args.seed,
-        mirror=args.mirror,
-    )
+    options = given(args, "n_tracks", "n_cells", "noise", "cell_noise", "seed", "mirror")
+    make_synthetic(args.reference, args.truth, args.output, **options)
     print(f"synthetic observations (labelled synthetic): {args.output}")
     return 0
 
@@ -124,12 +96,8 @@ def cmd_symmetry(args: argparse.Namespace) -> int:
         args.shape,
         args.output,
         simulation=args.config,
-        replicates=args.replicates,
-        lmax=args.lmax,
-        perturbation=args.perturbation,
         symmetric_activity=not args.asymmetric_activity,
-        seed=args.seed,
-        dt=args.dt,
+        **given(args, "replicates", "lmax", "perturbation", "seed", "dt"),
         log=to_stderr,
     )
     print(f"symmetry study: {args.output}")

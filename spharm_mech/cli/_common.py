@@ -61,3 +61,9 @@ def add_track_columns(p: argparse.ArgumentParser) -> None:
         "--time-scale",
         help="tracks: minutes per time unit (or per frame); overrides the file's stated unit",
     )
+
+
+def given(args: argparse.Namespace, *names: str) -> dict:
+    """The parsed options ``names`` as keyword arguments: an option's dest is the name of
+    the stage function's keyword (or the config field) it sets."""
+    return {name: getattr(args, name) for name in names}

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from spharm_mech.cli._common import add_level, add_mirror_option, add_output
+from spharm_mech.cli._common import add_level, add_mirror_option, add_output, given
 from spharm_mech.stages.config import PlotConfig
 
 
@@ -39,14 +39,8 @@ def cmd_plot_scenario(args: argparse.Namespace) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     activity_png, displacement_png = out / "activity.png", out / "displacement.png"
-    plot_scenario(
-        args.activity,
-        args.final,
-        activity_png,
-        displacement_png,
-        level=args.level,
-        mirror=args.mirror,
-    )
+    options = given(args, "level", "mirror")
+    plot_scenario(args.activity, args.final, activity_png, displacement_png, **options)
     print(f"figures: {activity_png}, {displacement_png}")
     return 0
 
@@ -54,14 +48,8 @@ def cmd_plot_scenario(args: argparse.Namespace) -> int:
 def cmd_viewer(args: argparse.Namespace) -> int:
     from spharm_mech.stages.scenario import write_scenario_viewer
 
-    path = write_scenario_viewer(
-        args.reference,
-        args.steps,
-        args.output,
-        level=args.level,
-        mirror=args.mirror,
-        title=args.title,
-    )
+    options = given(args, "level", "mirror", "title")
+    path = write_scenario_viewer(args.reference, args.steps, args.output, **options)
     print(f"viewer: {path}")
     return 0
 

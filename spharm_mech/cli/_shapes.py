@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from spharm_mech.cli._common import add_level, add_mirror_option, add_output
+from spharm_mech.cli._common import add_level, add_mirror_option, add_output, given
 
 # the options' defaults: one dataclass per stage (import-light, no numpy)
 from spharm_mech.stages.config import ExportConfig, MeasureConfig, SyntheticConfig
@@ -26,12 +26,7 @@ def _json_safe(value):
 def cmd_measure(args: argparse.Namespace) -> int:
     from spharm_mech.stages.shapes import measure_shape
 
-    config = MeasureConfig(
-        oversampling=args.oversampling,
-        tolerance=args.tolerance,
-        max_theta=args.max_theta,
-        fixed_grid=args.fixed_grid,
-    )
+    config = MeasureConfig(**given(args, "oversampling", "tolerance", "max_theta", "fixed_grid"))
     result = measure_shape(args.shape, args.csv, config)
     quadrature = result["quadrature"]
     if quadrature["converged"] is False:
@@ -56,13 +51,9 @@ def cmd_synthetic(args: argparse.Namespace) -> int:
     from spharm_mech.stages.shapes import write_synthetic_embryo
 
     out = Path(args.output)
-    config = SyntheticConfig(
-        lmax=args.lmax,
-        n_nuclei=args.n_nuclei,
-        seed=args.seed,
-        noise=args.gene_noise,
-        point_noise=args.noise,
-    )
+    # --noise moves the points, --gene-noise is the workflow's ``noise`` (gene values)
+    options = given(args, "lmax", "n_nuclei", "seed")
+    config = SyntheticConfig(**options, noise=args.gene_noise, point_noise=args.noise)
     embryo = write_synthetic_embryo(out / "embryo.shp3", out / "nuclei.csv", config)
     print(
         f"synthetic embryo: {out / 'embryo.shp3'} and {len(embryo.nuclei)} nuclei in "
@@ -74,13 +65,8 @@ def cmd_synthetic(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from spharm_mech.stages.shapes import export_mesh
 
-    path = export_mesh(
-        args.shape,
-        args.output,
-        ExportConfig(level=args.level),
-        reference=args.reference,
-        mirror=args.mirror,
-    )
+    config = ExportConfig(level=args.level)
+    path = export_mesh(args.shape, args.output, config, **given(args, "reference", "mirror"))
     print(f"mesh: {path}")
     return 0
 

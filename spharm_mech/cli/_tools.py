@@ -7,19 +7,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from spharm_mech.cli._common import add_track_columns
+from spharm_mech.cli._common import add_track_columns, given
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
     from spharm_mech.stages.inspect import format_text, inspect_file, to_json
 
-    report = inspect_file(
-        args.file,
-        kind=args.kind,
-        columns=args.columns,
-        scale=args.scale,
-        time_scale=args.time_scale,
-    )
+    report = inspect_file(args.file, **given(args, "kind", "columns", "scale", "time_scale"))
     print(to_json(report, indent=2) if args.json else format_text(report))
     return 0
 
