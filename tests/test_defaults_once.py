@@ -236,9 +236,9 @@ LITERALS = {
 }
 
 
-#: Copies left in files outside this change (issue 12): the sweep point's script still
-#: defaults ``dt`` itself (the sweep rule always passes analysis.dt, so it is never used).
-NOT_YET = {"workflow/scripts/sweep_point.py"}
+#: Copies left in files outside this change (issue 12): none (the sweep point's script
+#: takes its ``dt`` default from PredictConfig).
+NOT_YET: set[str] = set()
 
 
 @pytest.mark.parametrize("name", sorted(LITERALS))
