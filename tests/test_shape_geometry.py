@@ -87,3 +87,20 @@ def test_reduced_volume_and_field_shape_check():
     assert ellipsoid(2, 2, 2).measure()["reduced_volume"] == pytest.approx(1.0, rel=1e-12)
     with pytest.raises(ValueError, match="field 'g'"):
         SHShape(np.zeros((4, 3)), {"g": np.zeros(3)})
+
+
+@pytest.mark.parametrize("axes", [(3.0, 2.0, 1.0), (50.0, 40.0, 30.0)])
+def test_normals_at_scattered_points_are_the_ellipsoids(axes):
+    """Outward normals at scattered (θ, φ), poles included, against ∇(x²/a² + y²/b² + z²/c²)."""
+    shape = ellipsoid(*axes, lmax=4)
+    rng = np.random.default_rng(5)
+    theta = np.concatenate([[0.0, np.pi], np.arccos(rng.uniform(-1, 1, 200))])
+    phi = rng.uniform(0, 2 * np.pi, theta.size)
+    p = shape.positions(theta, phi)
+    expected = p / np.asarray(axes) ** 2
+    expected /= np.linalg.norm(expected, axis=1, keepdims=True)
+    normals = shape.normals_at(theta, phi)
+    assert np.abs(normals - expected).max() < 1e-5  # the poles are nudged by 1e-6 rad
+    assert np.abs(normals[2:] - expected[2:]).max() < 1e-12
+    local = shape.local_geometry_at(theta, phi)["normal"]
+    assert np.abs(normals - local).max() < 1e-14

@@ -180,7 +180,7 @@ def furrow_indicators(
     regions = regions or FurrowRegions()
     tri = SHShape(reference.coeffs).triangulate(regions.level)
     verts = tri.verts
-    normal0 = SHShape(reference.coeffs).local_geometry_at(tri.theta, tri.phi)["normal"]
+    normal0 = SHShape(reference.coeffs).normals_at(tri.theta, tri.phi)
     moved = SHShape(deformed.coeffs).positions(tri.theta, tri.phi)
     inward = -np.einsum("nk,nk->n", moved - verts, normal0)  # > 0: moved inward
     x, y, z = verts.T

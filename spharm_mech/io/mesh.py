@@ -164,7 +164,7 @@ def export_shape(
         if reference.lmax != shape.lmax:
             reference = reference.truncate(shape.lmax)
         d = tri.verts - reference.positions(tri.theta, tri.phi)
-        n0 = reference.local_geometry_at(tri.theta, tri.phi)["normal"]
+        n0 = reference.normals_at(tri.theta, tri.phi)
         point_data["displacement"] = d
         point_data["displacement_magnitude"] = np.linalg.norm(d, axis=1)
         point_data["displacement_normal"] = np.einsum("ij,ij->i", d, n0)

@@ -40,7 +40,7 @@ class VitellineMembrane:
             raise ValueError(f"membrane gap must be >= 0 µm, got {gap}")
         outline = SHShape(reference.coeffs)  # geometry only: fields are not needed here
         tri = outline.triangulate(level)
-        normals = outline.local_geometry_at(tri.theta, tri.phi)["normal"]
+        normals = outline.normals_at(tri.theta, tri.phi)
         self.gap = float(gap)
         self.verts = tri.verts + gap * normals
         self.faces = tri.faces

@@ -24,7 +24,7 @@ def normal_displacement(
     """
     outline = SHShape(reference.coeffs)
     tri = outline.triangulate(level)
-    normals = outline.local_geometry_at(tri.theta, tri.phi)["normal"]
+    normals = outline.normals_at(tri.theta, tri.phi)
     moved = SHShape(deformed_coeffs).positions(tri.theta, tri.phi)
     displacement = moved - tri.verts
     return {

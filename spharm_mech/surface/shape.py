@@ -148,6 +148,18 @@ class SHShape:
             d["theta"], d["phi"], d["theta2"], d["thetaphi"], d["phi2"], orientation
         )
 
+    def normals_at(self, theta: NDArray, phi: NDArray) -> NDArray[np.float64]:
+        """Outward unit normals ``(N, 3)`` at arbitrary (θ, φ) ``(N,)``.
+
+        First derivatives only: a third of the Legendre work of :meth:`local_geometry_at`
+        (poles nudged off the same way).
+        """
+        eps = 1e-6
+        theta = np.clip(np.ravel(theta), eps, np.pi - eps)
+        d = evaluate_many(self.coeffs, theta, np.ravel(phi), ("theta", "phi"))
+        cross = np.cross(d["theta"], d["phi"]) * self.geometry().orientation
+        return cross / np.linalg.norm(cross, axis=1, keepdims=True)
+
     def field_values(self, name: str, theta: NDArray, phi: NDArray) -> NDArray[np.float64]:
         """Values ``(N,)`` of field ``name`` at θ, φ ``(N,)``."""
         if name not in self.fields:
