@@ -106,12 +106,13 @@ class OutlineSamples:
         self.normal, self.e1, self.e2 = normal, e1, e2
         self.tree = cKDTree(self.points)
 
-    def signed_distance(
+    def _project(
         self, points: NDArray[np.float64], nearest: NDArray[np.int64], iterations: int = 6
-    ) -> NDArray[np.float64]:
-        """Signed distance (µm, > 0 outside) of ``points`` (N, 3) to the outline.
+    ) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
+        """Newton on the osculating paraboloid of sample ``nearest`` (N,) for ``points`` (N, 3).
 
-        Newton on the osculating paraboloid of the sample ``nearest`` (N,) of each point.
+        Returns the point's frame coordinates ``p`` (N, 2) and height ``pz`` (N,), and the
+        foot point's ``w`` (N, 2), ``Q w`` (N, 2) and height (N,) on the paraboloid.
         """
         rel = points - self.points[nearest]
         p = np.stack(
@@ -138,6 +139,28 @@ class OutlineSamples:
             w[:, 1] -= (h00 * grad[:, 1] - h01 * grad[:, 0]) / det
         qw = np.einsum("nij,nj->ni", q, w)
         height = 0.5 * np.einsum("ni,ni->n", w, qw)
+        return p, pz, w, qw, height
+
+    def foot_points(
+        self, points: NDArray[np.float64], nearest: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        """Closest points (N, 3) on the paraboloid of sample ``nearest`` (N,) to ``points``."""
+        _, _, w, _, height = self._project(points, nearest)
+        return (
+            self.points[nearest]
+            + w[:, :1] * self.e1[nearest]
+            + w[:, 1:] * self.e2[nearest]
+            + height[:, None] * self.normal[nearest]
+        )
+
+    def signed_distance(
+        self, points: NDArray[np.float64], nearest: NDArray[np.int64]
+    ) -> NDArray[np.float64]:
+        """Signed distance (µm, > 0 outside) of ``points`` (N, 3) to the outline.
+
+        Newton on the osculating paraboloid of the sample ``nearest`` (N,) of each point.
+        """
+        p, pz, w, qw, height = self._project(points, nearest)
         offset = np.concatenate([p - w, (pz - height)[:, None]], axis=1)
         normal = np.concatenate([-qw, np.ones((len(w), 1))], axis=1)
         sign = np.sign(np.einsum("ni,ni->n", offset, normal))
@@ -194,12 +217,21 @@ class MembraneDistance:
         marked = np.zeros(self.shape, dtype=bool)
         hit = np.rint((samples.points - self.origin) / self.spacing).astype(np.int64)
         marked[hit[:, 0], hit[:, 1], hit[:, 2]] = True
-        node_distance = ndimage.distance_transform_edt(~marked) * self.spacing
+        sample_at = np.zeros(self.shape, dtype=np.int64)
+        sample_at[hit[:, 0], hit[:, 1], hit[:, 2]] = np.arange(len(hit))
+        node_distance, feature = ndimage.distance_transform_edt(~marked, return_indices=True)
         reach = max(abs(low + self.gap), abs(high + self.gap)) + 1.5 * self.spacing
-        near = (node_distance <= reach).ravel()
+        near = (node_distance * self.spacing <= reach).ravel()
         axes = [self.origin[k] + self.spacing * np.arange(self.shape[k]) for k in range(3)]
         nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)[near]
-        nearest = samples.tree.query(nodes, workers=-1)[1]
+        # the sample to expand about: the one nearest to the node's foot point on X0. A
+        # first foot point from the sample of the nearest marked node (the EDT's feature,
+        # within ~a node of the nearest sample), then one k-d query *on* the surface,
+        # cheap, where the query of ~0.7M band nodes up to 30 µm off it was not (the whole
+        # build 2.2 s instead of 3.0 s at L = 36; distance errors unchanged, 7.8e-6 µm on
+        # a sphere and 1.1e-4 µm on the 200/80/75 µm ellipsoid)
+        first = sample_at[tuple(f.ravel()[near] for f in feature)]
+        nearest = samples.tree.query(samples.foot_points(nodes, first), workers=-1)[1]
         values = np.full(marked.size, np.nan)
         values[near] = samples.signed_distance(nodes, nearest) - self.gap
         values = values.reshape(self.shape)
