@@ -93,26 +93,8 @@ def facing_pairs(
     normal = np.ascontiguousarray(normal, dtype=np.float64)
     reference = np.ascontiguousarray(reference, dtype=np.float64)
     queries = np.ascontiguousarray(queries, dtype=np.int64)
-    cell = float(np.sqrt(2.0) * radius)  # a qualifying pair is closer than √2 R in space
-    origin = points.min(axis=0)
-    index = ((points - origin) / cell).astype(np.int64)
-    dims = index.max(axis=0) + 1
-    keys_all = (index[:, 0] * dims[1] + index[:, 1]) * dims[2] + index[:, 2]
-    order = np.argsort(keys_all, kind="stable").astype(np.int64)
-    keys = keys_all[order]
-    args = (
-        points,
-        normal,
-        reference,
-        queries,
-        keys,
-        order,
-        cell,
-        origin,
-        dims,
-        float(radius),
-        float(exclusion),
-    )
+    grid = _hash_grid(points, radius)
+    args = (points, normal, reference, queries, *grid, float(radius), float(exclusion))
     # one pass into a buffer that holds the usual count; a second only if it overflows
     out = np.empty((8 * len(queries) + 64, 2), dtype=np.int64)
     n = _facing_pairs(*args, out)
@@ -121,3 +103,21 @@ def facing_pairs(
         _facing_pairs(*args, out)
     out = out[:n]
     return np.unique(out, axis=0) if n else out
+
+
+def _hash_grid(
+    points: NDArray[np.float64], radius: float
+) -> tuple[NDArray[np.int64], NDArray[np.int64], float, NDArray[np.float64], NDArray[np.int64]]:
+    """Cells of side √2 R over ``points`` (N, 3): (keys, order, cell, origin, dims).
+
+    ``order`` sorts the points by cell key, ``keys`` are the sorted keys (the points of
+    one cell are a run of ``keys``), ``origin`` (3,) the lowest corner, ``dims`` (3,) the
+    cell counts.
+    """
+    cell = float(np.sqrt(2.0) * radius)  # a qualifying pair is closer than √2 R in space
+    origin = points.min(axis=0)
+    index = ((points - origin) / cell).astype(np.int64)
+    dims = index.max(axis=0) + 1
+    keys_all = (index[:, 0] * dims[1] + index[:, 1]) * dims[2] + index[:, 2]
+    order = np.argsort(keys_all, kind="stable").astype(np.int64)
+    return keys_all[order], order, cell, origin, dims

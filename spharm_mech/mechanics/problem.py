@@ -33,7 +33,12 @@ from spharm_mech.errors import InputError
 from spharm_mech.mechanics.energy import ShellEnergy
 from spharm_mech.mechanics.material import Material
 from spharm_mech.mechanics.settings import SimulationConfig
-from spharm_mech.mechanics.step_fields import StepFields, preferred_curvature, solver_inputs
+from spharm_mech.mechanics.step_fields import (
+    StepFields,
+    solver_inputs,
+    step_energy,
+    step_preferred_curvature,
+)
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.shape import SHShape
 
@@ -72,6 +77,9 @@ SOLVER_GRID_KEYS = {
     "event_stiffness_ratio": "(n_events,) lambda_e of each event",
     "keys": "(n_keys, 2) this table: key, description",
 }
+
+#: Names of the :class:`StepFields` attributes (keys of the same name in the file).
+_STEP_FIELDS = tuple(f.name for f in dataclasses.fields(StepFields))
 
 
 @dataclass(frozen=True)
@@ -120,8 +128,7 @@ class MechanicsProblem(StepFields):
 
     def preferred_curvature_at(self, gamma: float) -> NDArray[np.float64]:
         """C0 ``(nθ, nφ)`` (1/µm) at any γ (e.g. a bisection step's)."""
-        h0, a = self.reference_mean_curvature, self.activity
-        return preferred_curvature(h0, a, gamma, self.c_ref_grid, self.curvature_mode)
+        return step_preferred_curvature(self, gamma, self.curvature_mode)
 
     def for_steps(self, gammas) -> MechanicsProblem:
         """The same problem with C0 for the steps ``gammas`` ``(n,)`` (e.g. those run)."""
@@ -141,14 +148,7 @@ class MechanicsProblem(StepFields):
 
     def energy_with(self, c0: NDArray[np.float64]) -> ShellEnergy:
         """The shell energy with preferred curvature ``c0`` ``(nθ, nφ)``."""
-        return ShellEnergy(
-            self.reference.coeffs,
-            self.material,
-            preferred_curvature=c0,
-            bending_scale=self.bending_scale,
-            stretch_scale=self.stretch_scale,
-            grid=self.grid,
-        )
+        return step_energy(self, self.reference.coeffs, self.material, self.grid, c0)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the arrays and the grid definition to ``path`` (``.npz``, atomically)."""
@@ -223,7 +223,7 @@ def build_problem(
     inputs = solver_inputs(shape.copy(), activity, config, events)
     fields = inputs.fields
     return MechanicsProblem(
-        **{f.name: getattr(fields, f.name) for f in dataclasses.fields(StepFields)},
+        **{name: getattr(fields, name) for name in _STEP_FIELDS},
         reference=inputs.reference,
         grid=inputs.grid,
         gammas=np.zeros(0),
@@ -280,18 +280,14 @@ def load_problem(
         poisson_ratio=float(data["poisson_ratio"]),
         thickness=float(data["thickness"]),
     )
+    fields = {name: data[name] for name in _STEP_FIELDS}  # stored under their own names
+    fields["c_ref"] = float(data["c_ref"])
     return MechanicsProblem(
+        **fields,
         reference=reference,
         grid=grid,
-        activity=data["activity"],
-        layers=data["layers"],
-        reference_mean_curvature=data["reference_mean_curvature"],
-        c_ref=float(data["c_ref"]),
-        c_ref_grid=data["c_ref_grid"],
         gammas=data["gammas"],
         preferred_curvatures=data["preferred_curvature"],
-        bending_scale=data["bending_scale"],
-        stretch_scale=data["stretch_scale"],
         material=material,
         target_volume=float(data["target_volume"]),
         curvature_mode=str(data["curvature_mode"]),
@@ -299,6 +295,4 @@ def load_problem(
         legacy_stiffness=bool(data["legacy_stiffness"]),
         stiffness_ratio=float(data["stiffness_ratio"]),
         stretch_ratio=float(data["stretch_ratio"]),
-        event_gamma_share=data["event_gamma_share"],
-        event_stiffness_ratio=data["event_stiffness_ratio"],
     )

@@ -11,7 +11,12 @@ from numpy.typing import NDArray
 from spharm_mech.mechanics.checks import StepReport
 from spharm_mech.mechanics.energy import ShellEnergy, volume
 from spharm_mech.mechanics.settings import SimulationConfig
-from spharm_mech.mechanics.step_fields import StepFields, preferred_curvature, step_fields
+from spharm_mech.mechanics.step_fields import (
+    StepFields,
+    step_energy,
+    step_fields,
+    step_preferred_curvature,
+)
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.geometry import surface_geometry
 from spharm_mech.surface.shape import SHShape
@@ -93,21 +98,10 @@ class QuadratureCheck:
             )
         if self.fields is not None:
             f = self.fields
-            c0 = preferred_curvature(
-                f.reference_mean_curvature,
-                f.activity,
-                report.gamma,
-                f.c_ref_grid,
-                config.curvature_mode,
-            )
-            check = ShellEnergy(
-                self.fine_probe.reference_coeffs,
-                config.material,
-                preferred_curvature=c0,
-                bending_scale=f.bending_scale,
-                stretch_scale=f.stretch_scale,
-                grid=self.fine_grid,
-            )(report.coeffs, gradient=False).total
+            c0 = step_preferred_curvature(f, report.gamma, config.curvature_mode)
+            coeffs = self.fine_probe.reference_coeffs
+            fine_energy = step_energy(f, coeffs, config.material, self.fine_grid, c0)
+            check = fine_energy(report.coeffs, gradient=False).total
             total = report.energy["total"]
             rel = abs(check - total) / max(abs(total), 1e-300)
             out["energy_check"] = float(check)

@@ -45,7 +45,9 @@ from spharm_mech.mechanics.step_fields import (
     preferred_curvature,
     solver_grid,
     solver_inputs,
+    step_energy,
     step_fields,
+    step_preferred_curvature,
 )
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.shape import SHShape
@@ -132,12 +134,11 @@ def simulate(
     inputs = solver_inputs(shape, activity, config, events, activity_on=activity_on)
     reference, grid, probe, fields = inputs.reference, inputs.grid, inputs.probe, inputs.fields
     ref_coeffs, target_volume = reference.coeffs, inputs.target_volume
-    activity, c_ref, h0 = fields.activity, fields.c_ref, fields.reference_mean_curvature
     weights = probe.reference.area_weights
     log(
         f"simulate: L={reference.lmax}, grid {grid.n_theta}x{grid.n_phi}, mirror={config.mirror}, "
-        f"active area {float(np.sum(weights * activity)):.0f} um^2, C_ref={c_ref:.4g} 1/um, "
-        f"membrane gap {config.membrane_gap} um"
+        f"active area {float(np.sum(weights * fields.activity)):.0f} um^2, "
+        f"C_ref={fields.c_ref:.4g} 1/um, membrane gap {config.membrane_gap} um"
     )
     t0 = time.perf_counter()
     membrane = VitellineMembrane(reference, config.membrane_gap, level=config.membrane_level)
@@ -146,8 +147,6 @@ def simulate(
     start = free.base.copy()
     reports = []
     failures: list[str] = []
-    bending_scale, stretch_scale = fields.bending_scale, fields.stretch_scale
-    c_ref_grid = fields.c_ref_grid
     fine = None
     if config.quadrature_check:
         fine = QuadratureCheck(probe, reference, activity_on, events, config, fields)
@@ -161,16 +160,8 @@ def simulate(
         )
 
     def run_step(gamma: float, start: NDArray[np.float64], bisection: bool) -> StepReport:
-        energy = ShellEnergy(
-            ref_coeffs,
-            config.material,
-            preferred_curvature=preferred_curvature(
-                h0, activity, gamma, c_ref_grid, config.curvature_mode
-            ),
-            bending_scale=bending_scale,
-            stretch_scale=stretch_scale,
-            grid=grid,
-        )
+        c0 = step_preferred_curvature(fields, gamma, config.curvature_mode)
+        energy = step_energy(fields, ref_coeffs, config.material, grid, c0)
         result = minimise(
             energy,
             free,

@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.mechanics.energy import ShellEnergy, volume
+from spharm_mech.mechanics.material import Material
 from spharm_mech.mechanics.settings import SimulationConfig
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import symmetrize
@@ -214,6 +215,45 @@ def step_fields(
         stretch_scale,
         gamma_share,
         stiffness,
+    )
+
+
+def step_preferred_curvature(
+    fields: StepFields, gamma: float, curvature_mode: str
+) -> NDArray[np.float64]:
+    """C0 (nθ, nφ) (1/µm) of the step at ``gamma`` from ``fields`` (:func:`preferred_curvature`)."""
+    return preferred_curvature(
+        fields.reference_mean_curvature, fields.activity, gamma, fields.c_ref_grid, curvature_mode
+    )
+
+
+def step_energy(
+    fields: StepFields,
+    reference_coeffs: NDArray[np.float64],
+    material: Material,
+    grid: SHGrid,
+    c0: NDArray[np.float64],
+) -> ShellEnergy:
+    """The shell energy a step minimises: ``fields``' stiffness scales, preferred curvature
+    ``c0`` (nθ, nφ) (e.g. :func:`step_preferred_curvature`), on ``grid``.
+
+    Parameters
+    ----------
+    fields : StepFields
+        On ``grid``.
+    reference_coeffs : (ncoef, 3) float
+        The undeformed shape (µm).
+    material : Material
+    grid : SHGrid
+    c0 : (nθ, nφ) float
+    """
+    return ShellEnergy(
+        reference_coeffs,
+        material,
+        preferred_curvature=c0,
+        bending_scale=fields.bending_scale,
+        stretch_scale=fields.stretch_scale,
+        grid=grid,
     )
 
 
