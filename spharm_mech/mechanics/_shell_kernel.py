@@ -38,13 +38,11 @@ def _shell_terms(
     with_gradient,
     scale,
     grads,
-    cross,
 ):  # pragma: no cover - compiled
     n = d.shape[2]
     strain = 0.0
     bending = 0.0
     inner = 0.0
-    with_cross = cross.shape[1] == n
     # the shell is y = c + scale (z − c): its derivative fields are scale × those of z in d
     for i in range(n):
         tx, ty, tz = scale * d[1, 0, i], scale * d[1, 1, i], scale * d[1, 2, i]
@@ -52,10 +50,6 @@ def _shell_terms(
         cx = ty * pz - tz * py
         cy = tz * px - tx * pz
         cz = tx * py - ty * px
-        if with_cross:
-            cross[0, i] = cx
-            cross[1, i] = cy
-            cross[2, i] = cz
         E = tx * tx + ty * ty + tz * tz
         F = tx * px + ty * py + tz * pz
         G = px * px + py * py + pz * pz
@@ -148,9 +142,8 @@ def shell_terms(
     bending: bool,
     gradient: bool,
     scale: float = 1.0,
-    with_cross: bool = True,
-) -> tuple[float, float, NDArray[np.float64] | None, NDArray[np.float64] | None, float]:
-    """Strain and bending energy, their grid gradients and ``S_θ × S_φ`` of one shell.
+) -> tuple[float, float, NDArray[np.float64] | None, float]:
+    """Strain and bending energy and their grid gradients of one shell.
 
     The shell is ``y = c + scale (z − c)`` for the surface ``z`` whose derivatives are ``d``
     (``scale`` = 1: ``z`` itself), so :meth:`ShellEnergy.at_volume` needs no scaled copy.
@@ -171,8 +164,6 @@ def shell_terms(
         Which terms, and whether to fill the gradient.
     scale : float
         Factor of the derivative fields (see above).
-    with_cross : bool
-        Return ``y_θ × y_φ``.
 
     Returns
     -------
@@ -181,8 +172,6 @@ def shell_terms(
     grads : (6, 3, nθ, nφ) float or None
         ``∂E/∂(D z)`` for ``D`` in ``(θ, φ, θθ, θφ, φφ)`` in slots 1–5; slot 0 (the value,
         on which E does not depend) is zero, for the caller to add to.
-    cross : (3, nθ, nφ) float or None
-        ``y_θ × y_φ`` (for the enclosed volume).
     inner : float
         ``Σ ∂E/∂(D y) · (D y)`` over nodes and slots (Pa·µm³): the derivative of E along
         the scale, times ``scale``.
@@ -197,7 +186,6 @@ def shell_terms(
         # every slot is written when bending is on; without it the curvature slots stay zero
         grads = np.empty((6, 3, n)) if bending else np.zeros((6, 3, n))
         grads[0] = 0.0
-    cross = np.empty((3, n if with_cross else 0))
     s, b, inner = _shell_terms(
         flat,
         *fields,
@@ -209,10 +197,9 @@ def shell_terms(
         gradient,
         float(scale),
         grads,
-        cross,
     )
     out = grads.reshape(6, 3, *shape) if gradient else None
-    return float(s), float(b), out, cross.reshape(3, *shape) if with_cross else None, float(inner)
+    return float(s), float(b), out, float(inner)
 
 
 @numba.njit(cache=True, boundscheck=False, nogil=True, fastmath=_FAST)

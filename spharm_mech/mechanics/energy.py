@@ -181,7 +181,7 @@ class ShellEnergy:
         EnergyTerms
         """
         d = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
-        strain, bending, grads, cross, _ = self._grid_terms(d, gradient)
+        strain, bending, grads, _ = self._grid_terms(d, gradient)
         penalty, contact_grads = contact(d, gradient) if contact is not None else (0.0, None)
         grad = None
         if gradient and contact_grads is None:
@@ -190,7 +190,7 @@ class ShellEnergy:
             grads[:3] += contact_grads
             grad = self.grid.synthesize_adjoint_stack(grads, DERIVS)
         # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
-        enclosed = float(np.vdot(d[0], cross * self._pw)) * self.orientation / 3.0
+        enclosed = volume_sum(d, np.zeros(3), self._pw) * self.orientation / 3.0
         return EnergyTerms(strain + bending, strain, bending, grad, enclosed, penalty)
 
     def at_volume(
@@ -224,7 +224,7 @@ class ShellEnergy:
             return EnergyTerms(nan, nan, nan, None, nan), nan
         lam = float(np.cbrt(target_volume / vol_z))
         # the kernel reads y's derivatives as lam × z's: no scaled copy of the grid fields
-        strain, bending, grads, _, inner = self._grid_terms(dz, gradient, scale=lam, cross=False)
+        strain, bending, grads, inner = self._grid_terms(dz, gradient, scale=lam)
         penalty, contact_grads = 0.0, None
         if contact is not None:
             # contact reads the value and first derivatives only: build just those of y
@@ -246,7 +246,7 @@ class ShellEnergy:
         terms = EnergyTerms(strain + bending, strain, bending, grad, target_volume, penalty)
         return terms, lam
 
-    def _grid_terms(self, d: NDArray, gradient: bool, *, scale: float = 1.0, cross: bool = True):
+    def _grid_terms(self, d: NDArray, gradient: bool, *, scale: float = 1.0):
         """Strain and bending energy from the grid derivatives, and their grid gradients.
 
         One compiled pass over the nodes (:func:`~spharm_mech.mechanics._shell_kernel.shell_terms`).
@@ -257,8 +257,6 @@ class ShellEnergy:
             Grid values of the :data:`DERIVS` of a surface ``z``.
         scale : float
             The shell is ``y = c₀₀ + scale (z − c₀₀)`` (1: ``z`` itself).
-        cross : bool
-            Also return ``y_θ × y_φ``.
 
         Returns
         -------
@@ -266,8 +264,6 @@ class ShellEnergy:
         grads : (6, 3, nθ, nφ) float or None
             ``∂E/∂(D z)`` for ``D`` in ``DERIVS[1:]`` in slots 1–5; slot 0 is zero (E does
             not depend on S itself).
-        cross : (3, nθ, nφ) float or None
-            ``y_θ × y_φ``.
         inner : float
             ``Σ ∂E/∂(D y)·(D y)`` (Pa·µm³), for the chain rule through ``scale``.
         """
@@ -280,7 +276,6 @@ class ShellEnergy:
             bending=self.include_bending,
             gradient=gradient,
             scale=scale,
-            with_cross=cross,
         )
 
 

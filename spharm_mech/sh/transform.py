@@ -253,7 +253,9 @@ class SHGrid:
         cos_part, sin_part = self._split(flat)
         stacked = np.concatenate([cos_part, sin_part], axis=2)  # (K, L, 2F)
         orders, slot, phi_order = _spectrum.slots(tuple(DERIVATIVES[d] for d in derivatives))
-        sums = np.stack([self._legendre_table(t) @ stacked for t in orders])  # (T, K, j, 2F)
+        sums = np.empty((len(orders), self.lmax + 1, self.n_theta, stacked.shape[2]))
+        for i, t in enumerate(orders):
+            np.matmul(self._legendre_table(t), stacked, out=sums[i])  # (K, j, 2F)
         n = self.n_phi
         spectrum = np.empty((len(derivatives), flat.shape[1], self.n_theta, n // 2 + 1), complex)
         _spectrum.fill_spectrum(sums, slot, phi_order, self._spectrum_scale, spectrum)
