@@ -353,3 +353,28 @@ def test_a_shell_pressed_against_the_membrane_converges_inside_it(egg):
     distance, _ = membrane.signed_distance(tri.verts)
     assert distance.max() > -0.2  # in contact: the constraint is active, not idle
     assert report.volume_error <= 1e-9
+
+
+def test_a_run_started_from_a_solution_stays_there(egg):
+    """``start``: a step started from the converged shape of the same step ends at the same
+    energy in a handful of evaluations; the default start is the undeformed shape."""
+    from spharm_mech.mechanics.simulate import SimulationConfig, simulate
+
+    shape = SHShape(egg)
+    theta, _ = shape.grid().mesh()
+    activity = (theta > 2.4).astype(float)  # a cap around the −z pole
+    config = SimulationConfig(
+        gamma_steps=(4.0,),
+        membrane_level=3,
+        intersection_level=3,
+        quadrature_check=False,
+        solver=SolverSettings(progress_interval=0),
+    )
+    (first,) = simulate(shape, activity, config, log=lambda line: None)
+    (again,) = simulate(shape, activity, config, log=lambda line: None, start=first.coeffs)
+    (default,) = simulate(shape, activity, config, log=lambda line: None, start=shape.coeffs)
+    assert first.converged and again.converged
+    assert again.energy["total"] == pytest.approx(first.energy["total"], rel=1e-7)
+    assert again.evaluations < first.evaluations / 5
+    assert default.evaluations == first.evaluations  # start = the reference: the same run
+    assert default.energy["total"] == first.energy["total"]

@@ -93,6 +93,7 @@ def simulate(
     stop_on_violation: bool = True,
     events: Sequence | None = None,
     activity_on: Callable[[SHGrid], NDArray[np.float64]] | None = None,
+    start: NDArray[np.float64] | None = None,
 ) -> list[StepReport]:
     """Run the γ steps on a canonical shape with an activity map.
 
@@ -121,6 +122,11 @@ def simulate(
         :func:`~spharm_mech.activity.activity_map` with the thresholds found on the solver
         grid): the quadrature check then also recomputes each step's energy on a grid with
         twice the nodes. Without it only the geometry (∮K dA, volume) is re-checked.
+    start : (ncoef', 3) float, optional
+        Coefficients the first step starts from instead of the undeformed shape (e.g. a
+        lower-degree solution, zero-padded; degrees above the shape's are dropped). Only
+        the free coefficients are taken (the mirror projection and c₀₀ stay the
+        reference's).
 
     Returns
     -------
@@ -144,7 +150,13 @@ def simulate(
     membrane = VitellineMembrane(reference, config.membrane_gap, level=config.membrane_level)
     log(f"simulate: membrane built in {time.perf_counter() - t0:.1f}s")
     free = FreeCoefficients(ref_coeffs, lmax_fit=config.lmax_fit, mirror=config.mirror)
-    start = free.base.copy()
+    if start is None:
+        start = free.base.copy()
+    else:
+        given = np.zeros_like(ref_coeffs)
+        n = min(len(given), len(start))
+        given[:n] = np.asarray(start, dtype=float)[:n]
+        start = free.full(free.free(given))
     reports = []
     failures: list[str] = []
     fine = None
