@@ -160,3 +160,14 @@ def test_a_bad_point_config_is_one_line_naming_the_file(points, tmp_path, capsys
     err = capsys.readouterr().err
     assert err.startswith(f"spharm-mech: error: {bad}: unknown keys ['stifness_ratio']")
     assert not (tmp_path / "r").exists() and not (tmp_path / "t.csv").exists()
+
+
+def test_sweep_point_dt_defaults_to_the_schemas_analysis_dt():
+    import argparse
+
+    from spharm_mech.cli import build_parser
+
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    dt = next(a for a in sub.choices["sweep-point"]._actions if a.dest == "dt")
+    assert dt.default == schema["properties"]["analysis"]["properties"]["dt"]["default"]

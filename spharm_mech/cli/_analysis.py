@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from spharm_mech.cli._common import (
+    add_dt,
     add_output,
     add_reference_arguments,
     add_track_columns,
@@ -102,11 +103,6 @@ def cmd_symmetry(args: argparse.Namespace) -> int:
     )
     print(f"symmetry study: {args.output}")
     return 0
-
-
-def add_dt(p: argparse.ArgumentParser, flag: str, help: str) -> None:
-    """A minutes-per-step option with the ``analysis`` block's ``dt`` as default."""
-    p.add_argument(flag, type=float, default=PredictConfig.dt, help=help)
 
 
 def add_predict(sub) -> None:

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from spharm_mech.stages.config import PredictConfig
+
 
 def progress(line: str) -> None:
     """A progress line on standard output, flushed (long reconstructions)."""
@@ -25,6 +27,11 @@ def add_output(p: argparse.ArgumentParser, help: str | None = None) -> None:
 def add_level(p: argparse.ArgumentParser, default: int, help: str) -> None:
     """``--level``: the icosphere level of a triangulation."""
     p.add_argument("--level", type=int, default=default, help=help)
+
+
+def add_dt(p: argparse.ArgumentParser, flag: str, help: str) -> None:
+    """A minutes-per-step option with the ``analysis`` block's ``dt`` as default."""
+    p.add_argument(flag, type=float, default=PredictConfig.dt, help=help)
 
 
 def add_mirror_option(p: argparse.ArgumentParser) -> None:

@@ -6,9 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from spharm_mech.cli._common import add_output, to_stderr
+from spharm_mech.cli._common import add_dt, add_output, to_stderr
 from spharm_mech.errors import InputError
-from spharm_mech.stages.config import PredictConfig
 
 
 def simulation_mapping(path: Path) -> dict:
@@ -85,12 +84,7 @@ def add_sweep_point(sub) -> None:
         metavar="KEY=VALUE",
         help="a leading table column (sample, sweep, point, one per axis key); repeatable",
     )
-    p.add_argument(
-        "--dt",
-        type=float,
-        default=PredictConfig.dt,
-        help="minutes per step, for the flow read-outs (the workflow's analysis.dt)",
-    )
+    add_dt(p, "--dt", "minutes per step, for the flow read-outs (the workflow's analysis.dt)")
     p.set_defaults(func=cmd_sweep_point)
 
 
