@@ -175,7 +175,11 @@ def test_a_point_rerun_by_hand_gives_the_same_row(sweep_run, tmp_path):
     pd.testing.assert_frame_equal(_untimed(again), _untimed(first), check_exact=True)
     # and the gathered table holds that row unchanged
     gathered = table.iloc[[-1]].reset_index(drop=True)[first.columns]
-    pd.testing.assert_frame_equal(_untimed(gathered), _untimed(first), check_exact=True)
+    # same values exactly; a column that is 0 in every row of one point's CSV reads as
+    # int64 there and as float64 in the gathered table when another point has 2e-16
+    pd.testing.assert_frame_equal(
+        _untimed(gathered), _untimed(first), check_exact=True, check_dtype=False
+    )
 
 
 def test_a_changed_axis_value_reruns_only_its_points(sweep_run, tmp_path):

@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from spharm_mech.activity import activity_map
+from spharm_mech.activity import activity_map, apply_activity
 from spharm_mech.errors import InputError
 from spharm_mech.io.shp3 import _atomic_write, read_shp3, write_shp3
 from spharm_mech.mechanics.config import load_simulation_config, simulation_from_dict
@@ -101,13 +101,12 @@ def simulate_shape(
     else:
         config, events = load_simulation_config(config_path)
     grid = solver_grid(shape.lmax, config)
-    maps = {event.field_name: activity_map(shape, event, grid=grid) for event in events}
+    try:
+        with_maps, maps = apply_activity(shape, events, grid=grid)
+    except InputError as exc:
+        raise InputError(f"{config_path}: {exc}") from None
     # one map per event: the mechanics combines them with each event's own γ and λ
-    layers = np.stack([r.values_grid for r in maps.values()])
-    if len(maps) != len(events):
-        raise InputError(f"{config_path}: activity event names must be unique")
-    with_maps = shape.with_fields({name: r.coeffs for name, r in maps.items()})
-    with_maps.metadata["activity"] = {name: r.summary() for name, r in maps.items()}
+    layers = np.stack([maps[event.name].values_grid for event in events])
     # the SH series of each map is for viewing; the solver's exact grid values are in
     # solver_grid.npz (a binary map's series rings to about [-0.15, 1.18])
     with_maps.metadata["activity_fields"] = (
@@ -156,7 +155,7 @@ def simulate_shape(
             activity_on=lambda other: np.stack(
                 [
                     activity_map(
-                        shape, event, grid=other, threshold=maps[event.field_name].threshold
+                        shape, event, grid=other, threshold=maps[event.name].threshold
                     ).values_grid
                     for event in events
                 ]

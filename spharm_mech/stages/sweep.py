@@ -90,8 +90,9 @@ def parameter_row(simulation: Mapping, activity_meta: Mapping, lmax: int) -> dic
     material = Material(**dict(simulation.get("material") or {}))
     events = list(simulation.get("events") or [])
     first = dict(events[0]) if events else {}
-    # the simulate stage keys each map's summary by its field name, activity_<event name>
-    summaries = [activity_meta.get(f"activity_{e.get('name')}", {}) for e in events]
+    # the simulate stage records each map's summary under its event's name
+    # (spharm_mech.activity.apply_activity)
+    summaries = [activity_meta.get(str(e.get("name")), {}) for e in events]
     kind = first.get("kind", "mesoderm")
     band = kind == "dorsal_band" and first.get("target_fraction") is None
     return {
