@@ -272,9 +272,10 @@ def test_the_literal_patterns_find_what_they_look_for():
     assert not n_boot.search("    n_boot: int = DEFAULT_N_BOOT,")
 
 
-# -- copies that remain in lower layers, pinned to the dataclass until they go -----------
-def test_lower_layer_defaults_equal_the_dataclasses():
-    """Functions below the stages keep keyword defaults of their own; they must agree."""
+# -- lower layers take their keyword defaults from the dataclass, not a copy -------------
+def test_lower_layer_defaults_are_the_dataclasses():
+    """synthetic_embryo's keyword defaults are SyntheticConfig's fields themselves (the
+    dataclass lives in the synthetic package, below the stages)."""
     import inspect
 
     from spharm_mech.stages.config import SyntheticConfig
@@ -282,6 +283,8 @@ def test_lower_layer_defaults_equal_the_dataclasses():
 
     # (observations.DEFAULT_MAX_DISTANCE is CompareConfig.max_distance itself now)
     signature = inspect.signature(synthetic_embryo).parameters
+    source = inspect.getsource(synthetic_embryo)
     for key, value in _field_defaults(SyntheticConfig).items():
         if key not in FACE_ONLY["synthetic"]:
             assert signature[key].default == value, key
+            assert f"{key}: {type(value).__name__} = SyntheticConfig.{key}," in source, key

@@ -1,8 +1,9 @@
 """Parameters of every stage, one dataclass per workflow config block: the source of defaults.
 
 The analysis blocks live with the analysis (:mod:`spharm_mech.analysis.config`), the
-reconstruction's in :mod:`spharm_mech.fit.config`, the mechanics' in
-:mod:`spharm_mech.mechanics`; this module adds the remaining stages' and names the
+reconstruction's in :mod:`spharm_mech.fit.config`, the synthetic embryo's in
+:mod:`spharm_mech.synthetic.config`, the mechanics' in :mod:`spharm_mech.mechanics`; this
+module adds the remaining stages' and names the
 dataclass of each block (:data:`CONFIG_BLOCKS`). Both faces build their parameters
 here: the command line takes its options' defaults from the dataclasses, the workflow
 scripts build them from the keys a rule passes (:func:`config_from`), and
@@ -26,36 +27,7 @@ from spharm_mech.analysis.config import (
 )
 from spharm_mech.errors import InputError
 from spharm_mech.fit.config import ReconstructConfig
-
-
-@dataclass(frozen=True)
-class SyntheticConfig:
-    """The ``synthetic`` block: the embedded synthetic embryo.
-
-    Attributes
-    ----------
-    lmax : int
-        SH degree of the true outline and gene fields.
-    n_nuclei : int
-        Target number of nuclei (the result has ~97 % of it).
-    seed : int
-        Random seed: same seed, identical nuclei and outputs.
-    noise : float
-        SD of the additive noise on nucleus gene values (clipped to [0, 1]).
-    point_noise : float
-        SD of the gaussian noise added to each nucleus coordinate, µm (seeded by
-        ``seed``; 0: the points lie on the true surface).
-    """
-
-    lmax: int = 36
-    n_nuclei: int = 6000
-    seed: int = 0
-    noise: float = 0.03
-    point_noise: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not self.point_noise >= 0:
-            raise InputError(f"point_noise (--noise) must be >= 0 um, got {self.point_noise!r}")
+from spharm_mech.synthetic.config import SyntheticConfig
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,7 @@ from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.mesh import face_areas
 from spharm_mech.surface.shape import SHShape
 from spharm_mech.surface.triangulate import icosphere, unit_vectors_to_angles
+from spharm_mech.synthetic.config import SyntheticConfig
 
 GENES = ("sna", "twi", "hkb", "dl", "Dfd", "eve", "ftz")
 _SQRT3 = np.sqrt(3.0)
@@ -159,7 +160,11 @@ def _poisson_disk_on_shape(
 
 
 def synthetic_embryo(
-    *, lmax: int = 36, n_nuclei: int = 6000, seed: int = 0, noise: float = 0.03
+    *,
+    lmax: int = SyntheticConfig.lmax,
+    n_nuclei: int = SyntheticConfig.n_nuclei,
+    seed: int = SyntheticConfig.seed,
+    noise: float = SyntheticConfig.noise,
 ) -> SyntheticEmbryo:
     """Build the synthetic embryo.
 
