@@ -26,6 +26,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from spharm_mech.analysis.config import DEFAULT_DT
+from spharm_mech.analysis.sweep import ACTIVITY_COLUMNS
 
 PathLike = str | os.PathLike
 
@@ -51,12 +52,7 @@ PARAMETER_COLUMNS = (
     "membrane_gap",
     "lmax",
     "gamma_steps",
-    "activity",
-    "activity_kind",
-    "band_cells",
-    "target_fraction",
-    "active_fraction",
-    "active_width_um",
+    *ACTIVITY_COLUMNS,
 )
 RESULT_COLUMNS = (
     "step",
