@@ -15,6 +15,16 @@ import numba
 import numpy as np
 
 
+@numba.njit(cache=True, inline="always")
+def _phi_derivative(a, b, k, order, sign):  # pragma: no cover - compiled
+    """(a, b) of order-``order`` φ derivative (sign 1) or of its transpose (sign −1)."""
+    if order == 1:
+        return sign * k * b, -sign * k * a
+    if order == 2:
+        return -k * k * a, -k * k * b
+    return a, b
+
+
 @numba.njit(cache=True, boundscheck=False, nogil=True)
 def fill_spectrum(sums, slot, phi_order, scale, out):  # pragma: no cover - compiled
     """Half-spectra of the derivatives from the Legendre sums.
@@ -40,11 +50,8 @@ def fill_spectrum(sums, slot, phi_order, scale, out):  # pragma: no cover - comp
                 for k in range(n_k):
                     a = sums[t, k, j, f]
                     b = sums[t, k, j, n_f + f]
-                    kk = float(k)
-                    if p == 1:  # d/dφ (a cos Kφ + b sin Kφ) = K b cos Kφ − K a sin Kφ
-                        a, b = kk * b, -kk * a
-                    elif p == 2:
-                        a, b = -kk * kk * a, -kk * kk * b
+                    # d/dφ (a cos Kφ + b sin Kφ) = K b cos Kφ − K a sin Kφ
+                    a, b = _phi_derivative(a, b, float(k), p, 1.0)
                     # f = Σ a cos Kφ + b sin Kφ = irfft of X_K = s_K (a_K − i b_K)
                     out[i, f, j, k] = complex(a * scale[k], -b * scale[k])
                 for k in range(n_k, m):
@@ -76,11 +83,7 @@ def gather_spectrum(spectrum, slot, phi_order, out):  # pragma: no cover - compi
                     x = spectrum[i, f, j, k]
                     a = x.real
                     b = -x.imag
-                    kk = float(k)
-                    if p == 1:  # transpose of (a, b) → (K b, −K a)
-                        a, b = -kk * b, kk * a
-                    elif p == 2:
-                        a, b = -kk * kk * a, -kk * kk * b
+                    a, b = _phi_derivative(a, b, float(k), p, -1.0)  # its transpose
                     out[t, k, j, f] += a
                     out[t, k, j, n_f + f] += b
 

@@ -54,6 +54,16 @@ PARAMETER_COLUMNS = (
     "gamma_steps",
     *ACTIVITY_COLUMNS,
 )
+#: Columns copied from each step's summary as they are: the checks and the cost.
+STEP_CHECK_COLUMNS = (
+    "converged",
+    "volume_error",
+    "max_membrane_penetration",
+    "self_intersecting",
+    "evaluations",
+    "termination",
+    "wall_time",
+)
 RESULT_COLUMNS = (
     "step",
     "gamma",
@@ -69,13 +79,7 @@ RESULT_COLUMNS = (
     "energy_bending",
     "bending_fraction",
     "status",
-    "converged",
-    "volume_error",
-    "max_membrane_penetration",
-    "self_intersecting",
-    "evaluations",
-    "termination",
-    "wall_time",
+    *STEP_CHECK_COLUMNS,
 )
 
 
@@ -138,15 +142,7 @@ def step_rows(run_dir: PathLike, summary: Mapping, dt: float) -> list[dict]:
         row.update({k: flow[k] for k in FLOW_COLUMNS})
         row.update(energy_split(step["energy"]))
         row["status"] = "violated" if step.get("violations") else "ok"
-        for key in (
-            "converged",
-            "volume_error",
-            "max_membrane_penetration",
-            "self_intersecting",
-            "evaluations",
-            "termination",
-            "wall_time",
-        ):
+        for key in STEP_CHECK_COLUMNS:
             row[key] = step.get(key)
         rows.append(row)
     return rows
