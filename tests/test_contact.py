@@ -319,6 +319,9 @@ def test_quadrature_check_passes_a_resolved_step_and_flags_an_unresolved_one():
     assert not flagged["ok"]
     assert flagged["energy_relative_difference"] > 1e-6
     assert "oversampling" in flagged["warning"] and "WARNING" in lines[0]
+    # the same deformed shape without activity agrees on both grids: the edge is the cause
+    assert flagged["energy_relative_difference_without_activity"] < 1e-6
+    assert "activity map's edge" in flagged["warning"]
 
 
 def test_a_fold_that_closes_is_bisected_and_located():

@@ -106,10 +106,22 @@ class QuadratureCheck:
             rel = abs(check - total) / max(abs(total), 1e-300)
             out["energy_check"] = float(check)
             out["energy_relative_difference"] = float(rel)
+            out["energy_relative_difference_without_activity"] = None
             if rel > config.quadrature_tolerance:
                 problems.append(
                     f"energy on the check grid differs by {rel:.1e} (> "
                     f"{config.quadrature_tolerance:g})"
+                )
+                # the same shape's energy with no activity (C0 = H0, unit stiffness): if
+                # the grids agree on it, the difference is the activity map's edge, whose
+                # fractional nodes enter the energy nonlinearly; more nodes shrink that
+                # only slowly (docs/validation/README.md, "Quadrature")
+                plain = ShellEnergy(energy.reference_coeffs, config.material, grid=self.grid)
+                plain_fine = ShellEnergy(coeffs, config.material, grid=self.fine_grid)
+                e0 = plain(report.coeffs, gradient=False).total
+                e1 = plain_fine(report.coeffs, gradient=False).total
+                out["energy_relative_difference_without_activity"] = float(
+                    abs(e1 - e0) / max(abs(e0), 1e-300)
                 )
         out["ok"] = not problems
         if problems:
@@ -118,6 +130,14 @@ class QuadratureCheck:
                 f"{self.grid.oversampling:g}; the check grid is "
                 f"{self.grid.oversampling * self.REFINEMENT:.3g})"
             )
+            plain_rel = out.get("energy_relative_difference_without_activity")
+            if plain_rel is not None and plain_rel <= config.quadrature_tolerance:
+                advice = (
+                    "the activity map's edge: without activity the grids agree to "
+                    f"{plain_rel:.0e}; partial-activity nodes enter the energy nonlinearly, "
+                    "so a finer grid (simulation key oversampling, now "
+                    f"{self.grid.oversampling:g}) shrinks the difference only slowly"
+                )
             out["warning"] = "; ".join(problems) + "; " + advice
             log(f"gamma={report.gamma:g}: WARNING quadrature: {out['warning']}")
         else:
