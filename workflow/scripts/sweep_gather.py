@@ -6,6 +6,7 @@ Calls :func:`spharm_mech.stages.sweep.gather_sweep` (``spharm-mech sweep-gather`
 
 from _common import load_params, run_script
 
+
 def run(tables, out: dict, params: dict, log=print) -> None:
     from spharm_mech.stages.sweep import gather_sweep
 
