@@ -386,3 +386,20 @@ def test_facing_pairs_equal_a_brute_force_search():
     expected = set(zip(i.tolist(), j.tolist(), strict=True))
     assert len(expected) > 50
     assert found == expected
+
+
+def test_compiled_displacement_checks_match_numpy():
+    """The membrane's and the self-contact's "who moved" tests equal their numpy forms."""
+    from spharm_mech.mechanics._pairs import any_moved, moved_beyond
+
+    rng = np.random.default_rng(21)
+    reference = rng.normal(size=(3, 11, 24)) * 50.0
+    points = reference + rng.normal(size=reference.shape) * 3.0
+    weights = rng.uniform(-0.2, 1.0, size=(11, 24))  # some zero-weight (mirror half) nodes
+    for reach2 in (-1.0, 0.0, 9.0, 25.0, 400.0):
+        mask, count = moved_beyond(points, reference, weights, reach2)
+        expected = (np.sum((points - reference) ** 2, axis=0) > reach2) & (weights > 0)
+        assert np.array_equal(mask, expected) and count == int(expected.sum())
+        flat_p, flat_r = points.reshape(3, -1).T.copy(), reference.reshape(3, -1).T.copy()
+        moved = np.sum((flat_p - flat_r) ** 2, axis=1) >= reach2
+        assert any_moved(flat_p, flat_r, reach2) == bool(moved.any())

@@ -121,3 +121,67 @@ def _hash_grid(
     keys_all = (index[:, 0] * dims[1] + index[:, 1]) * dims[2] + index[:, 2]
     order = np.argsort(keys_all, kind="stable").astype(np.int64)
     return keys_all[order], order, cell, origin, dims
+
+
+@numba.njit(cache=True, boundscheck=False, nogil=True)
+def _moved_beyond(points, reference, weights, reach2):  # pragma: no cover - compiled
+    n = points.shape[1]
+    mask = np.zeros(n, dtype=np.bool_)
+    count = 0
+    for i in range(n):
+        dx = points[0, i] - reference[0, i]
+        dy = points[1, i] - reference[1, i]
+        dz = points[2, i] - reference[2, i]
+        if dx * dx + dy * dy + dz * dz > reach2 and weights[i] > 0:
+            mask[i] = True
+            count += 1
+    return mask, count
+
+
+def moved_beyond(
+    points: NDArray[np.float64],
+    reference: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    reach2: float,
+) -> tuple[NDArray[np.bool_], int]:
+    """Nodes that moved farther than ``√reach2`` from ``reference`` and carry weight.
+
+    One pass over the nodes: the membrane penalty asks this at every evaluation, and in
+    numpy (a difference, three squares, two comparisons on (3, nθ, nφ) temporaries) it
+    was 0.8 ms of a ~7 ms evaluation at L = 36 with nothing near the membrane.
+
+    Parameters
+    ----------
+    points, reference : (3, nθ, nφ) float
+        Current and undeformed node positions (µm).
+    weights : (nθ, nφ) float
+    reach2 : float
+        Squared distance (µm²); may be negative (every weighted node counts).
+
+    Returns
+    -------
+    mask : (nθ, nφ) bool
+    count : int
+    """
+    shape = points.shape[1:]
+    n = int(np.prod(shape))
+    mask, count = _moved_beyond(
+        np.ascontiguousarray(points).reshape(3, n),
+        np.ascontiguousarray(reference).reshape(3, n),
+        np.ascontiguousarray(weights).reshape(n),
+        float(reach2),
+    )
+    return mask.reshape(shape), int(count)
+
+
+@numba.njit(cache=True, boundscheck=False, nogil=True)
+def any_moved(points, reference, reach2):  # pragma: no cover - compiled
+    """Whether any of ``points`` (N, 3) lies farther than ``√reach2`` from ``reference``
+    (N, 3) (µm): the self-contact's early exit, without the (N,) temporaries of numpy."""
+    for i in range(points.shape[0]):
+        dx = points[i, 0] - reference[i, 0]
+        dy = points[i, 1] - reference[i, 1]
+        dz = points[i, 2] - reference[i, 2]
+        if dx * dx + dy * dy + dz * dz >= reach2:
+            return True
+    return False

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from spharm_mech.mechanics._pairs import facing_pairs
+from spharm_mech.mechanics._pairs import any_moved, facing_pairs, moved_beyond
 from spharm_mech.mechanics._spline import tricubic
 from spharm_mech.surface.geometry import local_geometry, parameterisation_orientation
 
@@ -337,12 +337,11 @@ class ContactPenalty:
         grads = None
         self.max_distance = -np.inf
         if self.membrane is not None:
-            step = pos - self.reference_positions
             reach = self.membrane.gap - self.margin
-            moved = (step[0] ** 2 + step[1] ** 2 + step[2] ** 2 > reach * abs(reach)) & (
-                self.weights > 0
+            moved, count = moved_beyond(
+                pos, self.reference_positions, self.weights, reach * abs(reach)
             )
-            if moved.any():
+            if count:
                 dist, normal = self.membrane(pos[:, moved].T)
                 self.max_distance = float(dist.max())
                 excess = np.maximum(dist + self.margin, 0.0)
@@ -464,8 +463,9 @@ class SelfContact:
         points = d[0].reshape(3, -1).T[sample]
         self.n_pairs, self.last_points, self.min_gap = 0, points, np.inf
         self.last_pairs = np.empty((0, 2), dtype=np.int64)
-        if self.movers(points).size == 0:  # nothing folded: skip the normals too
-            return 0.0, None
+        reach = 0.5 * (self.exclusion - self.radius)
+        if not any_moved(points, self.reference, reach * reach):
+            return 0.0, None  # nothing folded (no movers, see movers()): skip the normals too
         s_t = d[1].reshape(3, -1).T[sample]
         s_p = d[2].reshape(3, -1).T[sample]
         a = np.cross(s_t, s_p) * self.orientation
