@@ -64,6 +64,7 @@ class QuadratureCheck:
         self.grid = probe.grid
         self.fine_grid = SHGrid(probe.lmax, oversampling=probe.grid.oversampling * self.REFINEMENT)
         self.orientation = probe.orientation
+        self.probe = probe  # the activity-free energy (C0 = H0, unit stiffness) on the solver grid
         self.fine_energy = None
         self.fields = None
         if activity_on is not None:
@@ -116,10 +117,8 @@ class QuadratureCheck:
                 # the grids agree on it, the difference is the activity map's edge, whose
                 # fractional nodes enter the energy nonlinearly; more nodes shrink that
                 # only slowly (docs/validation/README.md, "Quadrature")
-                plain = ShellEnergy(energy.reference_coeffs, config.material, grid=self.grid)
-                plain_fine = ShellEnergy(coeffs, config.material, grid=self.fine_grid)
-                e0 = plain(report.coeffs, gradient=False).total
-                e1 = plain_fine(report.coeffs, gradient=False).total
+                e0 = self.probe(report.coeffs, gradient=False).total
+                e1 = self.fine_probe(report.coeffs, gradient=False).total
                 out["energy_relative_difference_without_activity"] = float(
                     abs(e1 - e0) / max(abs(e0), 1e-300)
                 )
