@@ -5,6 +5,7 @@ material:
   thickness: 0.5           # h (um)
 gamma_steps: [2.0, 20.0]   # preferred-curvature multiples, each a full optimisation
 curvature_mode: paper      # paper: C0 = (1-a) H0 + a*gamma*C_ref ; additive: C0 = H0 + a*gamma*C_ref
+activity_edge: mixture   # edge nodes: mixture of the covered tissue (exact) or linear C0
 reference_curvature: null  # C_ref (1/um); null = -(mean undeformed H over the active region)
 stiffness_ratio: 20.0      # bending stiffness multiplier in the active region (lambda)
 stretch_ratio: 1.0         # in-plane stiffness multiplier in the active region

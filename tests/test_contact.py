@@ -260,6 +260,7 @@ def test_quadrature_check_passes_a_resolved_step_and_flags_an_unresolved_one():
         StepReport,
         step_fields,
     )
+    from spharm_mech.mechanics.step_fields import step_bending_target, step_energy
     from spharm_mech.surface.shape import SHShape
 
     lmax = 6
@@ -275,18 +276,8 @@ def test_quadrature_check_passes_a_resolved_step_and_flags_an_unresolved_one():
         grid = SHGrid(lmax, oversampling=oversampling)
         probe = ShellEnergy(coeffs, config.material, grid=grid)
         fields = step_fields(probe, activity_on(grid), None, config)
-        from spharm_mech.mechanics.simulate import preferred_curvature
-
-        energy = ShellEnergy(
-            coeffs,
-            config.material,
-            preferred_curvature=preferred_curvature(
-                fields.reference_mean_curvature, fields.activity, 2.0, fields.c_ref_grid, "paper"
-            ),
-            bending_scale=fields.bending_scale,
-            stretch_scale=fields.stretch_scale,
-            grid=grid,
-        )
+        target = step_bending_target(fields, 2.0, "paper")
+        energy = step_energy(fields, coeffs, config.material, grid, target)
         terms = energy(deformed, gradient=False)
         report = StepReport(
             gamma=2.0,

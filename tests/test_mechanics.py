@@ -92,10 +92,20 @@ def _energies(egg):
         bending_scale=1 + 19 * active,
         stretch_scale=1 + active,
     )
-    return {"plain": plain, "active": activated}
+    # an activity edge under the mixture rule: the C0 spread t of the tissue a node covers
+    z = plain.reference.position[..., 2]
+    edge = np.clip(1.0 - np.abs(z + 50.0) / 30.0, 0.0, 1.0)
+    mixed = ShellEnergy(
+        egg,
+        MATERIAL,
+        preferred_curvature=h0 - 0.05 * active,
+        bending_scale=1 + 19 * active,
+        curvature_spread=4e-4 * edge,
+    )
+    return {"plain": plain, "active": activated, "edge": mixed}
 
 
-@pytest.mark.parametrize("which", ["plain", "active"])
+@pytest.mark.parametrize("which", ["plain", "active", "edge"])
 @pytest.mark.parametrize("mirror", [False, True])
 def test_gradient_matches_finite_differences(egg, which, mirror):
     energy = _energies(egg)[which]
@@ -114,7 +124,7 @@ def test_gradient_matches_finite_differences(egg, which, mirror):
         assert abs(fd - analytic) <= 1e-6 * abs(analytic)
 
 
-@pytest.mark.parametrize("which", ["plain", "active"])
+@pytest.mark.parametrize("which", ["plain", "active", "edge"])
 def test_energy_at_volume_is_that_of_the_scaled_shape_with_its_gradient(egg, which):
     """at_volume(z) = E(y), y = c₀₀ + λ (z − c₀₀) enclosing V0 (built here from the
     coefficients, not through the grid), and its gradient w.r.t. z matches central

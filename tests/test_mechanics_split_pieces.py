@@ -49,8 +49,10 @@ def test_a_problem_is_the_step_fields_a_simulation_solves_with():
     assert problem.target_volume == inputs.target_volume
     np.testing.assert_array_equal(problem.reference.coeffs, inputs.reference.coeffs)
     # the energy of a step is the one simulate builds
-    c0 = problem.preferred_curvature_at(20.0)
-    built = step_energy(inputs.fields, inputs.reference.coeffs, config.material, inputs.grid, c0)
+    target = problem.bending_target_at(20.0)
+    built = step_energy(
+        inputs.fields, inputs.reference.coeffs, config.material, inputs.grid, target
+    )
     coeffs = inputs.reference.coeffs * 1.01
     assert problem.energy(1)(coeffs, gradient=False).total == built(coeffs, gradient=False).total
 

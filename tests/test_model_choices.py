@@ -71,7 +71,9 @@ def test_solver_c0_on_a_sphere_with_a_cap_is_the_closed_form(mode):
     shape = SHShape(_sphere(r, 6))
     theta, _ = shape.grid().mesh()
     a = _cap(theta, 3)
-    problem = build_problem(shape, a, SimulationConfig(gamma_steps=gammas, curvature_mode=mode))
+    # the cap is a level (a continuous map): C0 interpolates, the linear edge rule
+    config = SimulationConfig(gamma_steps=gammas, curvature_mode=mode, activity_edge="linear")
+    problem = build_problem(shape, a, config)
     assert problem.c_ref == pytest.approx(-1 / r, rel=1e-9)
     for step, gamma in enumerate(gammas):
         if mode == "paper":
@@ -100,6 +102,7 @@ def test_an_active_cap_on_a_sphere_moves_inward():
     config = SimulationConfig(
         gamma_steps=(gamma,),
         stiffness_ratio=ratio,
+        activity_edge="linear",  # the closed form below reads a as a level
         membrane_level=4,
         intersection_level=3,
         solver=SolverSettings(progress_interval=0),
@@ -142,6 +145,7 @@ def _original_basis(lmax: int, theta: np.ndarray, phi: np.ndarray) -> np.ndarray
 def _write_original(path, rows: np.ndarray) -> None:
     """A .shp3 file as the original writes it (3-digit exponents, tab separated)."""
     lmax = int(np.sqrt(len(rows))) - 1
+
     def number(v: float) -> str:
         return f"{v:.6e}".replace("e-0", "e-00").replace("e+0", "e+00")
 

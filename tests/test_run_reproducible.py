@@ -62,6 +62,8 @@ def _energy_from_folder(run, step_index: int, step_shape) -> float:
         preferred_curvature=d["preferred_curvature"][step_index],
         bending_scale=d["bending_scale"],
         stretch_scale=d["stretch_scale"],
+        # the activity edge's C0 spread t (bending density k/4 ((H - C0)^2 + t), see keys)
+        curvature_spread=d["curvature_spread"][step_index],
         grid=grid,
     )
     return energy(step_shape.coeffs, gradient=False).total
@@ -81,10 +83,11 @@ def test_reference_is_the_mirror_projection_and_keeps_the_volume(run_folder):
     activity = read_shp3(run_folder / "activity.shp3")
     reference = read_shp3(run_folder / "reference.shp3")
     mask = mirror_mask(reference.lmax)[:, :3]
-    # the input was asymmetric; the reference is its projection: odd part zero, even equal
-    assert np.abs(activity.coeffs[~mask]).max() > 0.1
+    # the input was asymmetric (the fixture adds 0.3 µm to every odd coefficient); the
+    # maps were built on its projection, which the steps deform: odd part zero, both equal
     assert np.abs(reference.coeffs[~mask]).max() == 0.0
-    np.testing.assert_array_equal(reference.coeffs[mask], activity.coeffs[mask])
+    np.testing.assert_array_equal(reference.coeffs, activity.coeffs)
+    assert np.abs(reference.coeffs[mask]).max() > 100.0
     assert reference.metadata["simulation"] == {"mirror": True, "role": "reference"}
     with np.load(run_folder / "solver_grid.npz") as npz:
         target, mirror = float(npz["target_volume"]), bool(npz["mirror"])

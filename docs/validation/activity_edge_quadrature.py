@@ -2,15 +2,19 @@
 
 Re-evaluates each γ step's solution of a ``spharm-mech simulate`` run folder on grids of
 increasing oversampling, with the activity map rebuilt on each grid (the solver grid's
-threshold), and prints per grid: the energy as the solver defines it (``linear``: k and
-C0 linear in the node's active fraction a), the energy with each node charged the mixture
-of both phases' densities (``mixture``: Σ_p a_p k_p (H − C0_p)², a prototype, not the
-model), the energy without activity, and the area of the fractional nodes. With
-``--symmetric-map`` the map is built on the mirror-symmetric reference instead of the
-input shape. Used for docs/validation/README.md, "Quadrature". Usage::
+threshold), and prints per grid the energy under both edge rules of the model
+(``simulation.activity_edge``, mechanics.step_fields): ``linear`` (k and C0 linear in the
+node's covered fraction a) and ``mixture`` (the default: each node charged the mixture of
+the tissue it covers, Σ_p a_p k_p (H − C0_p)²), the mixture once more from an independent
+numpy transcription (``check``: per-phase values recovered from the linear fields, the
+spread integrated with the area weights, not in the compiled kernel), the energy without
+activity, and the area of the fractional nodes. The map is built where the run built it
+(on the mirror-symmetric reference when ``mirror``); ``--input-map`` builds it on the input
+shape instead, as runs before session 6 did. Used for docs/validation/README.md,
+"Quadrature". Usage::
 
     .venv/bin/spharm-mech simulate SHAPE.shp3 -o RUN
-    .venv/bin/python docs/validation/activity_edge_quadrature.py SHAPE.shp3 RUN [--symmetric-map]
+    .venv/bin/python docs/validation/activity_edge_quadrature.py SHAPE.shp3 RUN [--input-map]
 
 (the corrected VFI scenario, the default config, on the canonical ``vfi_result.shp3``).
 """
@@ -18,6 +22,7 @@ input shape. Used for docs/validation/README.md, "Quadrature". Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -27,7 +32,7 @@ from spharm_mech.activity import activity_map
 from spharm_mech.io.shp3 import read_shp3
 from spharm_mech.mechanics.config import load_simulation_config
 from spharm_mech.mechanics.energy import ShellEnergy
-from spharm_mech.mechanics.step_fields import step_fields, step_preferred_curvature
+from spharm_mech.mechanics.step_fields import step_bending_target, step_energy, step_fields
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.align import symmetrize
 from spharm_mech.surface.geometry import surface_geometry
@@ -37,7 +42,8 @@ OVERSAMPLING = (3.0, 3.0 * 2**0.5, 6.0, 6.0 * 2**0.5)
 
 
 def mixture_energy(fields, c0, reference, material, grid, coeffs) -> float:
-    """Energy with boundary nodes charged both phases' densities (passive: k_b, C0 = H0)."""
+    """Energy with boundary nodes charged both phases' densities (passive: k_b, C0 = H0),
+    from the linear rule's C0 ``c0`` and stiffness (one event, corrected paper model)."""
     a = fields.activity
     k_p, c0_p = 1.0, fields.reference_mean_curvature  # the corrected model's passive phase
     inside = np.where(a > 0, a, 1.0)
@@ -64,15 +70,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("shape", type=Path, help="the canonical .shp3 the run simulated")
     parser.add_argument("run", type=Path, help="its spharm-mech simulate run folder")
-    parser.add_argument("--symmetric-map", action="store_true")
+    parser.add_argument("--input-map", action="store_true")
     args = parser.parse_args()
     limit_threads(1)
     config, events = load_simulation_config(None)
-    if config.legacy_stiffness or config.curvature_mode != "paper":
-        raise SystemExit("the mixture prototype assumes the default (corrected, paper) model")
+    if config.legacy_stiffness or config.curvature_mode != "paper" or len(events) != 1:
+        raise SystemExit("the check transcription assumes the default (corrected, paper) model")
     shape = read_shp3(args.shape)
     reference = symmetrize(shape) if config.mirror else shape
-    map_shape = symmetrize(shape) if args.symmetric_map else shape
+    map_shape = shape if args.input_map else reference
     summary = json.loads((args.run / "summary.json").read_text())
     steps = [
         (s["gamma"], read_shp3(args.run / s["folder"] / "shape.shp3").coeffs)
@@ -93,23 +99,21 @@ def main() -> None:
         fields = step_fields(probe, layers, events, config, c_ref=c_ref)
         c_ref = fields.c_ref  # the solver grid's, kept on the finer grids
         rows = []
+        linear_fields = dataclasses.replace(fields, activity_edge="linear")
         for gamma, coeffs in steps:
-            c0 = step_preferred_curvature(fields, gamma, config.curvature_mode)
-            linear = ShellEnergy(
-                reference.coeffs,
-                config.material,
-                preferred_curvature=c0,
-                bending_scale=fields.bending_scale,
-                stretch_scale=fields.stretch_scale,
-                grid=grid,
-            )(coeffs, gradient=False).total
-            mixture = mixture_energy(fields, c0, reference, config.material, grid, coeffs)
+            energies = {}
+            for name, f in (("linear", linear_fields), ("mixture", fields)):
+                target = step_bending_target(f, gamma, config.curvature_mode)
+                energy = step_energy(f, reference.coeffs, config.material, grid, target)
+                energies[name] = energy(coeffs, gradient=False).total
+            c0_linear = step_bending_target(linear_fields, gamma, config.curvature_mode)[0]
+            check = mixture_energy(fields, c0_linear, reference, config.material, grid, coeffs)
             plain = ShellEnergy(reference.coeffs, config.material, grid=grid)(
                 coeffs, gradient=False
             ).total
             rows.append(
-                f"gamma={gamma:g}: linear {linear:.6f} mixture {mixture:.6f} "
-                f"no activity {plain:.6f}"
+                f"gamma={gamma:g}: linear {energies['linear']:.6f} "
+                f"mixture {energies['mixture']:.6f} (check {check:.6f}) no activity {plain:.6f}"
             )
         a = fields.activity
         partial = (a > 1e-9) & (a < 1 - 1e-9)

@@ -30,6 +30,7 @@ def _shell_terms(
     strain_w,
     bend_w,
     c0,
+    spread,
     mu,
     bulk,
     orientation,
@@ -87,10 +88,14 @@ def _shell_terms(
             H = -0.5 * (E * np_ + G * lp - 2.0 * F * mp) * inv_w * inv_w * inv_w
             diff = H - c0[i]
             k = bend_w[i]
-            bending += 0.25 * k * diff * diff * W
+            # spread: the shape-independent part of a node that mixes phases of different
+            # C0 (mechanics.step_fields, "activity edge"); it scales with the area only
+            t = spread[i]
+            bending += 0.25 * k * (diff * diff + t) * W
             if with_gradient:
                 g_num = -0.25 * k * diff * inv_w * inv_w  # ∂e/∂H · ∂H/∂num
-                half_gw = 0.5 * k * diff * (0.25 * diff - 1.5 * H) * inv_w  # ∂e/∂W · ∂W/∂det
+                # ∂e/∂W · ∂W/∂det
+                half_gw = (0.5 * k * diff * (0.25 * diff - 1.5 * H) + 0.125 * k * t) * inv_w
                 dE += g_num * np_ + half_gw * G
                 dF += -2.0 * (g_num * mp + half_gw * F)
                 dG += g_num * lp + half_gw * E
@@ -153,9 +158,10 @@ def shell_terms(
     d : (6, 3, nθ, nφ) float
         Grid values of the derivatives ``(z, z_θ, z_φ, z_θθ, z_θφ, z_φφ)`` (the value slot
         is not read).
-    node_fields : tuple of seven (nθ, nφ) float
+    node_fields : tuple of eight (nθ, nφ) float
         ``ḡ⁻¹`` entries over det ḡ (Ḡ, −2F̄, Ē)/det ḡ, 1/det ḡ, the strain weights
-        h·dA0·scale (µm³), the bending weights k_b·dθdφ (Pa·µm³) and C0 (1/µm).
+        h·dA0·scale (µm³), the bending weights k_b·dθdφ (Pa·µm³), C0 (1/µm) and the
+        curvature spread t (1/µm²): the bending density is ``k/4 ((H − C0)² + t)``.
     moduli : (float, float)
         μ and K (Pa).
     orientation : {+1, −1}

@@ -72,6 +72,13 @@ def simulation_from_dict(
         if isinstance(e, Mapping):
             _check_values(e, {}, f"{where}: events[{i}]")
         events.append(ActivityEvent.from_dict(e))
+    graded = [e.name for e in events if e.kind == "gradient"]
+    if graded and config.activity_edge == "mixture":
+        # the mixture reads a fractional node as covered area; a gradient's value is a level
+        raise InputError(
+            f"{where}: activity_edge 'mixture' reads fractional activity as covered area, "
+            f"but event {graded[0]!r} is a gradient (a level): set activity_edge: linear"
+        )
     return config, events
 
 

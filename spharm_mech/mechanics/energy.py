@@ -6,8 +6,10 @@
   integrated over the undeformed surface; material points are fixed (θ, φ));
   ``λ1², λ2²`` are the eigenvalues of ``ḡ⁻¹ g`` (deformed vs undeformed first
   fundamental forms), so ``λ1² + λ2² = tr(ḡ⁻¹g)`` and ``J = sqrt(det g / det ḡ)``.
-* ``E_bending = ∮_S k_b(θ,φ)/4 (H − C0)² dA`` (Eq. 4) over the current surface,
-  with H = +1/R on a sphere.
+* ``E_bending = ∮_S k_b(θ,φ)/4 [(H − C0)² + t] dA`` (Eq. 4) over the current surface,
+  with H = +1/R on a sphere; ``t ≥ 0`` (default 0) is the spread of C0 inside a node
+  that mixes tissue of different C0 (the activity edge, see
+  :mod:`~spharm_mech.mechanics.step_fields`).
 
 All integrals use the Gauss–Legendre × uniform-φ quadrature of an
 :class:`~spharm_mech.sh.transform.SHGrid`. The gradient is assembled on the
@@ -98,6 +100,9 @@ class ShellEnergy:
     bending_scale, stretch_scale : (nθ, nφ) float, optional
         Multipliers of k_b and of (μ, K) per grid point (stiffness ratio λ in the
         active region). Default 1.
+    curvature_spread : (nθ, nφ) float, optional
+        ``t`` (1/µm²) of the bending density ``k_b/4 [(H − C0)² + t]``: the k-weighted
+        variance of C0 over the tissue a node stands for. Default 0.
     grid : SHGrid, optional
         Quadrature grid (default: the shape's default grid).
     include_strain, include_bending : bool
@@ -112,6 +117,7 @@ class ShellEnergy:
         preferred_curvature: NDArray[np.float64] | None = None,
         bending_scale: NDArray[np.float64] | None = None,
         stretch_scale: NDArray[np.float64] | None = None,
+        curvature_spread: NDArray[np.float64] | None = None,
         grid: SHGrid | None = None,
         include_strain: bool = True,
         include_bending: bool = True,
@@ -138,7 +144,10 @@ class ShellEnergy:
         self.stretch_scale = (
             np.ones(shape2d) if stretch_scale is None else np.asarray(stretch_scale)
         )
-        for name in ("preferred_curvature", "bending_scale", "stretch_scale"):
+        self.curvature_spread = (
+            np.zeros(shape2d) if curvature_spread is None else np.asarray(curvature_spread)
+        )
+        for name in ("preferred_curvature", "bending_scale", "stretch_scale", "curvature_spread"):
             if getattr(self, name).shape != shape2d:
                 raise ValueError(f"{name} must be on the {shape2d} grid")
         self.include_strain = include_strain
@@ -157,6 +166,7 @@ class ShellEnergy:
             self._strain_weights,
             self._kw,
             self.preferred_curvature,
+            self.curvature_spread,
         )
 
     # -- energy -------------------------------------------------------------------------------

@@ -6,8 +6,8 @@ uses before it starts solving (:func:`~spharm_mech.mechanics.step_fields.solver_
 the reference is the sagittal mirror projection of the
 shape when ``config.mirror`` (:func:`~spharm_mech.surface.align.symmetrize`), the
 activity is clipped to [0, 1] and mirror-averaged on the grid, ``C_ref`` is taken from the
-reference's mean curvature over the active region, and C0 per γ step follows
-:func:`~spharm_mech.mechanics.step_fields.preferred_curvature`.
+reference's mean curvature over the active region, and C0 with the curvature spread t per
+γ step follow :func:`~spharm_mech.mechanics.step_fields.step_bending_target`.
 
 :meth:`MechanicsProblem.save` writes those arrays with their grid definition to a
 ``solver_grid.npz`` (keys in :data:`SOLVER_GRID_KEYS`); together with the reference
@@ -36,14 +36,14 @@ from spharm_mech.mechanics.settings import SimulationConfig
 from spharm_mech.mechanics.step_fields import (
     StepFields,
     solver_inputs,
+    step_bending_target,
     step_energy,
-    step_preferred_curvature,
 )
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.shape import SHShape
 
 #: Format tag stored in ``solver_grid.npz`` (bump when keys change meaning).
-SOLVER_GRID_FORMAT = "spharm-mech solver_grid v1"
+SOLVER_GRID_FORMAT = "spharm-mech solver_grid v2"
 
 #: Keys of ``solver_grid.npz`` and what they hold (also written into the file as ``keys``).
 SOLVER_GRID_KEYS = {
@@ -62,6 +62,9 @@ SOLVER_GRID_KEYS = {
     "c_ref_grid": "(n_theta, n_phi) C_ref per node (C_ref times the events' gamma shares)",
     "gammas": "(n_steps,) gamma of each step folder, in order (bisection steps included)",
     "preferred_curvature": "(n_steps, n_theta, n_phi) C0 of each step on the grid, 1/um",
+    "curvature_spread": "(n_steps, n_theta, n_phi) t of each step, 1/um^2: bending density "
+    "k_b*bending_scale/4*((H - C0)^2 + t)",
+    "activity_edge": "'mixture' or 'linear' (how edge nodes combine the tissue they cover)",
     "bending_scale": "(n_theta, n_phi) multiplier of k_b",
     "stretch_scale": "(n_theta, n_phi) multiplier of mu and K",
     "young_modulus": "E, Pa",
@@ -98,8 +101,9 @@ class MechanicsProblem(StepFields):
         The solver's quadrature grid.
     gammas : (n_steps,) float
         γ of each step (the config's steps; after a run, of each step folder).
-    preferred_curvatures : (n_steps, nθ, nφ) float
-        C0 per step (1/µm); :meth:`preferred_curvature_at` gives it at any γ.
+    preferred_curvatures, curvature_spreads : (n_steps, nθ, nφ) float
+        C0 (1/µm) and the curvature spread t (1/µm²) per step; :meth:`bending_target_at`
+        gives both at any γ.
     material : Material
     target_volume : float
         Volume of the reference (µm³), held fixed by the solver.
@@ -113,6 +117,7 @@ class MechanicsProblem(StepFields):
     grid: SHGrid
     gammas: NDArray[np.float64]
     preferred_curvatures: NDArray[np.float64]
+    curvature_spreads: NDArray[np.float64]
     material: Material
     target_volume: float
     curvature_mode: str
@@ -126,29 +131,33 @@ class MechanicsProblem(StepFields):
         """Number of γ steps."""
         return int(self.gammas.size)
 
-    def preferred_curvature_at(self, gamma: float) -> NDArray[np.float64]:
-        """C0 ``(nθ, nφ)`` (1/µm) at any γ (e.g. a bisection step's)."""
-        return step_preferred_curvature(self, gamma, self.curvature_mode)
+    def bending_target_at(self, gamma: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """C0 (1/µm) and the curvature spread t (1/µm²), each ``(nθ, nφ)``, at any γ
+        (e.g. a bisection step's)."""
+        return step_bending_target(self, gamma, self.curvature_mode)
 
     def for_steps(self, gammas) -> MechanicsProblem:
-        """The same problem with C0 for the steps ``gammas`` ``(n,)`` (e.g. those run)."""
+        """The same problem with C0 and t for the steps ``gammas`` ``(n,)`` (e.g. those run)."""
         gammas = np.asarray(gammas, dtype=float).reshape(-1)
         c0 = np.empty((gammas.size, *self.activity.shape))
+        spread = np.empty_like(c0)
         for i, g in enumerate(gammas):
-            c0[i] = self.preferred_curvature_at(g)
-        return dataclasses.replace(self, gammas=gammas, preferred_curvatures=c0)
+            c0[i], spread[i] = self.bending_target_at(g)
+        return dataclasses.replace(
+            self, gammas=gammas, preferred_curvatures=c0, curvature_spreads=spread
+        )
 
     def energy(self, step: int) -> ShellEnergy:
         """The shell energy minimised at step ``step`` (index into :attr:`gammas`)."""
-        return self.energy_with(self.preferred_curvatures[step])
+        return self.energy_with((self.preferred_curvatures[step], self.curvature_spreads[step]))
 
     def energy_at(self, gamma: float) -> ShellEnergy:
         """The shell energy minimised at γ = ``gamma``."""
-        return self.energy_with(self.preferred_curvature_at(gamma))
+        return self.energy_with(self.bending_target_at(gamma))
 
-    def energy_with(self, c0: NDArray[np.float64]) -> ShellEnergy:
-        """The shell energy with preferred curvature ``c0`` ``(nθ, nφ)``."""
-        return step_energy(self, self.reference.coeffs, self.material, self.grid, c0)
+    def energy_with(self, target: tuple[NDArray[np.float64], NDArray[np.float64]]) -> ShellEnergy:
+        """The shell energy with bending target ``(c0, spread)``, each ``(nθ, nφ)``."""
+        return step_energy(self, self.reference.coeffs, self.material, self.grid, target)
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the arrays and the grid definition to ``path`` (``.npz``, atomically)."""
@@ -171,6 +180,8 @@ class MechanicsProblem(StepFields):
             "c_ref_grid": self.c_ref_grid,
             "gammas": self.gammas,
             "preferred_curvature": self.preferred_curvatures,
+            "curvature_spread": self.curvature_spreads,
+            "activity_edge": np.array(self.activity_edge),
             "bending_scale": self.bending_scale,
             "stretch_scale": self.stretch_scale,
             "young_modulus": np.array(self.material.young_modulus),
@@ -228,6 +239,7 @@ def build_problem(
         grid=inputs.grid,
         gammas=np.zeros(0),
         preferred_curvatures=np.zeros((0, *fields.activity.shape)),
+        curvature_spreads=np.zeros((0, *fields.activity.shape)),
         material=config.material,
         target_volume=float(inputs.target_volume),
         curvature_mode=config.curvature_mode,
@@ -282,12 +294,14 @@ def load_problem(
     )
     fields = {name: data[name] for name in _STEP_FIELDS}  # stored under their own names
     fields["c_ref"] = float(data["c_ref"])
+    fields["activity_edge"] = str(data["activity_edge"])
     return MechanicsProblem(
         **fields,
         reference=reference,
         grid=grid,
         gammas=data["gammas"],
         preferred_curvatures=data["preferred_curvature"],
+        curvature_spreads=data["curvature_spread"],
         material=material,
         target_volume=float(data["target_volume"]),
         curvature_mode=str(data["curvature_mode"]),

@@ -13,9 +13,9 @@ from spharm_mech.mechanics.energy import ShellEnergy, volume
 from spharm_mech.mechanics.settings import SimulationConfig
 from spharm_mech.mechanics.step_fields import (
     StepFields,
+    step_bending_target,
     step_energy,
     step_fields,
-    step_preferred_curvature,
 )
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.geometry import surface_geometry
@@ -99,9 +99,9 @@ class QuadratureCheck:
             )
         if self.fields is not None:
             f = self.fields
-            c0 = step_preferred_curvature(f, report.gamma, config.curvature_mode)
+            target = step_bending_target(f, report.gamma, config.curvature_mode)
             coeffs = self.fine_probe.reference_coeffs
-            fine_energy = step_energy(f, coeffs, config.material, self.fine_grid, c0)
+            fine_energy = step_energy(f, coeffs, config.material, self.fine_grid, target)
             check = fine_energy(report.coeffs, gradient=False).total
             total = report.energy["total"]
             rel = abs(check - total) / max(abs(total), 1e-300)

@@ -69,6 +69,10 @@ class SimulationConfig:
     material: Material = field(default_factory=Material)
     gamma_steps: tuple[float, ...] = (2.0, 20.0)
     curvature_mode: str = "paper"
+    #: how an edge node of a thresholded map combines the tissue it covers:
+    #: "mixture" (exact for the covered fraction) or "linear" (C0 interpolated), see
+    #: mechanics.step_fields
+    activity_edge: str = "mixture"
     reference_curvature: float | None = None
     stiffness_ratio: float = 20.0
     stretch_ratio: float = 1.0
@@ -101,6 +105,10 @@ class SimulationConfig:
         if self.curvature_mode not in ("paper", "additive"):
             raise ValueError(
                 f"curvature_mode must be 'paper' or 'additive', got {self.curvature_mode!r}"
+            )
+        if self.activity_edge not in ("mixture", "linear"):
+            raise ValueError(
+                f"activity_edge must be 'mixture' or 'linear', got {self.activity_edge!r}"
             )
         if not self.gamma_steps:
             raise ValueError("gamma_steps must not be empty")

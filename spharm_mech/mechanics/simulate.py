@@ -45,9 +45,9 @@ from spharm_mech.mechanics.step_fields import (
     preferred_curvature,
     solver_grid,
     solver_inputs,
+    step_bending_target,
     step_energy,
     step_fields,
-    step_preferred_curvature,
 )
 from spharm_mech.sh.transform import SHGrid
 from spharm_mech.surface.shape import SHShape
@@ -172,8 +172,8 @@ def simulate(
         )
 
     def run_step(gamma: float, start: NDArray[np.float64], bisection: bool) -> StepReport:
-        c0 = step_preferred_curvature(fields, gamma, config.curvature_mode)
-        energy = step_energy(fields, ref_coeffs, config.material, grid, c0)
+        target = step_bending_target(fields, gamma, config.curvature_mode)
+        energy = step_energy(fields, ref_coeffs, config.material, grid, target)
         result = minimise(
             energy,
             free,

@@ -18,7 +18,19 @@ no γ), and λ → Σ w_e λ_e + (1 − a) in the bending scale below. One C_ref
 (from the union of the maps when ``reference_curvature`` is None) serves all
 events. A single event without its own γ, λ is exactly the one-map model.
 
-Outside the map C0 = H0 (plasticity of the passive tissue). The bending
+Outside the map C0 = H0 (plasticity of the passive tissue).
+
+**Activity edge.** A node on the edge of a thresholded map carries the covered fraction
+of its quadrature cell (``activity.maps``, ``edge="cell"``), i.e. it stands for passive
+tissue (fraction 1 − a, stiffness 1, C0 = H0) and active tissue (fractions w_e, λ_e,
+C0_e) side by side. ``activity_edge="mixture"`` (default) integrates that exactly for a
+node of one H: ``Σ_p f_p k_p (H − C0_p)² = k̄ [(H − C̄0)² + t]`` with k̄ = Σ f_p k_p
+(the bending scale below), C̄0 = Σ f_p k_p C0_p / k̄ and
+t = Σ f_p k_p C0_p² / k̄ − C̄0² ≥ 0 (:func:`step_bending_target`).
+``activity_edge="linear"`` interpolates C0 as written above and drops t: that rule
+treats the edge as tissue of an intermediate C0, and its energy converges only slowly
+with the grid (docs/validation/README.md, "Quadrature"). For a continuous map (a
+"gradient" event, a level rather than a covered fraction) the linear rule is the model. The bending
 stiffness is ``k_b (1 + a (λ − 1))`` with λ the stiffness ratio; the in-plane
 moduli are scaled by ``1 + a (λ_s − 1)`` (λ_s = 1 by default). Passive tissue
 uses the shell's own k_b — not μ as the original did (docs/architecture.md,
@@ -129,6 +141,8 @@ class StepFields:
         Multipliers of k_b and of (μ, K).
     event_gamma_share, event_stiffness_ratio : (E,) float
         Each event's γ_e / γ_last (1: the step's γ) and λ_e.
+    activity_edge : {"mixture", "linear"}
+        How a fractional node combines the tissue it covers (module docstring).
     """
 
     activity: NDArray[np.float64]
@@ -140,6 +154,7 @@ class StepFields:
     stretch_scale: NDArray[np.float64]
     event_gamma_share: NDArray[np.float64]
     event_stiffness_ratio: NDArray[np.float64]
+    activity_edge: str
 
 
 def step_fields(
@@ -215,16 +230,47 @@ def step_fields(
         stretch_scale,
         gamma_share,
         stiffness,
+        config.activity_edge,
     )
 
 
-def step_preferred_curvature(
+def step_bending_target(
     fields: StepFields, gamma: float, curvature_mode: str
-) -> NDArray[np.float64]:
-    """C0 (nθ, nφ) (1/µm) of the step at ``gamma`` from ``fields`` (:func:`preferred_curvature`)."""
-    return preferred_curvature(
-        fields.reference_mean_curvature, fields.activity, gamma, fields.c_ref_grid, curvature_mode
-    )
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """C0 and the curvature spread t of the step at ``gamma`` (module docstring).
+
+    Parameters
+    ----------
+    fields : StepFields
+    gamma : float
+    curvature_mode : {"paper", "additive"}
+
+    Returns
+    -------
+    c0 : (nθ, nφ) float
+        The preferred curvature (1/µm): :func:`preferred_curvature` under the linear
+        rule, the stiffness-weighted mean of the covered tissue's C0 under the mixture.
+    spread : (nθ, nφ) float
+        t (1/µm²) of the bending density ``k̄/4 [(H − C0)² + t]`` (zero: linear rule).
+    """
+    h0 = fields.reference_mean_curvature
+    if fields.activity_edge == "linear":
+        c0 = preferred_curvature(h0, fields.activity, gamma, fields.c_ref_grid, curvature_mode)
+        return c0, np.zeros_like(h0)
+    layers = fields.layers
+    weights = layers / np.maximum(layers.sum(axis=0), 1.0)  # as combine_events
+    passive = 1.0 - weights.sum(axis=0)
+    # each event's tissue: C0_e = γ g_e C_ref (paper) or H0 + γ g_e C_ref (additive)
+    targets = gamma * fields.c_ref * fields.event_gamma_share[:, None, None]
+    targets = targets + (h0 if curvature_mode == "additive" else 0.0)
+    stiff = weights * fields.event_stiffness_ratio[:, None, None]  # f_e k_e (passive k = 1)
+    k_mean = passive + stiff.sum(axis=0)
+    first = passive * h0 + np.sum(stiff * targets, axis=0)
+    second = passive * h0 * h0 + np.sum(stiff * targets * targets, axis=0)
+    c0 = first / k_mean
+    # t is a variance: ≥ 0 up to rounding, exactly 0 away from the edge
+    spread = np.maximum(second / k_mean - c0 * c0, 0.0)
+    return c0, spread
 
 
 def step_energy(
@@ -232,10 +278,10 @@ def step_energy(
     reference_coeffs: NDArray[np.float64],
     material: Material,
     grid: SHGrid,
-    c0: NDArray[np.float64],
+    target: tuple[NDArray[np.float64], NDArray[np.float64]],
 ) -> ShellEnergy:
-    """The shell energy a step minimises: ``fields``' stiffness scales, preferred curvature
-    ``c0`` (nθ, nφ) (e.g. :func:`step_preferred_curvature`), on ``grid``.
+    """The shell energy a step minimises: ``fields``' stiffness scales and the bending
+    target ``(c0, spread)`` (each (nθ, nφ), :func:`step_bending_target`), on ``grid``.
 
     Parameters
     ----------
@@ -245,14 +291,17 @@ def step_energy(
         The undeformed shape (µm).
     material : Material
     grid : SHGrid
-    c0 : (nθ, nφ) float
+    target : ((nθ, nφ) float, (nθ, nφ) float)
+        C0 (1/µm) and the curvature spread t (1/µm²).
     """
+    c0, spread = target
     return ShellEnergy(
         reference_coeffs,
         material,
         preferred_curvature=c0,
         bending_scale=fields.bending_scale,
         stretch_scale=fields.stretch_scale,
+        curvature_spread=spread,
         grid=grid,
     )
 

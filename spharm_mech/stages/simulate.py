@@ -3,9 +3,10 @@
 Output folder layout::
 
     OUTDIR/simulation.yaml           the config used, when given as a mapping (the record)
-    OUTDIR/activity.shp3             the shape with its activity map(s) as SH fields, for
-                                     viewing (a binary map's SH series rings: not what the
-                                     solver used)
+    OUTDIR/activity.shp3             the shape the maps were built on (its sagittal mirror
+                                     projection when ``mirror``) with its activity map(s) as
+                                     SH fields, for viewing (a binary map's SH series rings:
+                                     not what the solver used)
     OUTDIR/reference.shp3            the undeformed shape the steps deform (after the sagittal
                                      mirror projection when ``mirror``), with its fields
     OUTDIR/solver_grid.npz           what the solver used on its quadrature grid: grid
@@ -53,6 +54,7 @@ from spharm_mech.mechanics.simulate import (
     solver_grid,
     write_step,
 )
+from spharm_mech.surface.align import symmetrize
 
 PathLike = str | os.PathLike
 
@@ -101,8 +103,12 @@ def simulate_shape(
     else:
         config, events = load_simulation_config(config_path)
     grid = solver_grid(shape.lmax, config)
+    # the maps are built on the shell the solver deforms: on the input shape, mirror
+    # averaging would blur every asymmetric edge node into a ≈ 0.5 strip whose area does
+    # not shrink with the grid (docs/validation/README.md, "Quadrature")
+    base = symmetrize(shape) if config.mirror else shape
     try:
-        with_maps, maps = apply_activity(shape, events, grid=grid)
+        with_maps, maps = apply_activity(base, events, grid=grid)
     except InputError as exc:
         raise InputError(f"{config_path}: {exc}") from None
     # one map per event: the mechanics combines them with each event's own γ and λ
@@ -155,7 +161,7 @@ def simulate_shape(
             activity_on=lambda other: np.stack(
                 [
                     activity_map(
-                        shape, event, grid=other, threshold=maps[event.name].threshold
+                        base, event, grid=other, threshold=maps[event.name].threshold
                     ).values_grid
                     for event in events
                 ]

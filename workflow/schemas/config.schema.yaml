@@ -18,6 +18,7 @@ $defs:
     maxItems: 20
     items: {type: number, exclusiveMinimum: 0}
   curvature_mode: {type: string, enum: [paper, additive]}
+  activity_edge: {type: string, enum: [mixture, linear]}
   reference_curvature: {type: [number, "null"]}
   stiffness_ratio: {type: number, exclusiveMinimum: 0}
   stretch_ratio: {type: number, exclusiveMinimum: 0}
@@ -191,6 +192,7 @@ properties:
           thickness: {type: number, exclusiveMinimum: 0, default: 0.5}
       gamma_steps: {$ref: "#/$defs/gamma_steps", default: [2.0, 20.0]}
       curvature_mode: {$ref: "#/$defs/curvature_mode", default: paper}
+      activity_edge: {$ref: "#/$defs/activity_edge", default: mixture}
       reference_curvature: {$ref: "#/$defs/reference_curvature", default: null}
       stiffness_ratio: {$ref: "#/$defs/stiffness_ratio", default: 20.0}
       stretch_ratio: {$ref: "#/$defs/stretch_ratio", default: 1.0}
@@ -243,6 +245,7 @@ properties:
           items: {$ref: "#/$defs/event"}
         gamma_steps: {$ref: "#/$defs/gamma_steps"}
         curvature_mode: {$ref: "#/$defs/curvature_mode"}
+        activity_edge: {$ref: "#/$defs/activity_edge"}
         reference_curvature: {$ref: "#/$defs/reference_curvature"}
         stiffness_ratio: {$ref: "#/$defs/stiffness_ratio"}
         stretch_ratio: {$ref: "#/$defs/stretch_ratio"}
