@@ -1,8 +1,10 @@
 """What the workflow tests share: running Snakemake on this repository's Snakefile in a
-temporary folder, config overlays, job counts, and interrupting a run.
+temporary folder, config overlays, job counts, interrupting a run, and running one
+workflow script as a rule's job would.
 
-Used by ``tests/test_workflow.py``, ``tests/test_workflow_reliability.py`` and
-``tests/test_sweep_workflow.py`` (not collected itself: no ``test_`` prefix).
+Used by ``tests/test_workflow.py``, ``tests/test_workflow_reliability.py``,
+``tests/test_sweep_workflow.py``, ``tests/test_wrappers.py`` and ``tests/test_cli_sweep.py``
+(not collected itself: no ``test_`` prefix).
 """
 
 from __future__ import annotations
@@ -114,3 +116,43 @@ def interrupted(
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
     return proc, value
+
+
+SCRIPTS = ROOT / "workflow" / "scripts"
+
+
+def run_as_rule(monkeypatch, name: str, *, wildcards=None, threads: int = 1, **io) -> None:
+    """Run ``workflow/scripts/<name>.py`` in this process as a rule's ``script:`` job: a
+    ``snakemake`` object with ``input``, ``output``, ``params`` and ``log`` (mappings of
+    the given names; ``log`` a list) injected, and the outputs' folders made, as
+    Snakemake does.
+
+    The script's Snakemake face, without a workflow: what the rule passes reaches the
+    stage function (``tests/test_wrappers.py``).
+    """
+    import runpy
+    from types import SimpleNamespace
+
+    from snakemake.iocontainers import Namedlist
+
+    def files(value):
+        return [str(v) for v in value] if isinstance(value, list) else str(value)
+
+    def named(mapping, convert=files) -> Namedlist:
+        return Namedlist(fromdict={k: convert(v) for k, v in (mapping or {}).items()})
+
+    smk = SimpleNamespace(
+        input=named(io.get("input")),
+        output=named(io.get("output")),
+        params=named(io.get("params"), lambda v: v),
+        log=Namedlist([str(p) for p in io.get("log") or []]),
+        wildcards=named(wildcards),
+        threads=threads,
+    )
+    for path in [*smk.output, *smk.log]:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    monkeypatch.syspath_prepend(str(SCRIPTS))
+    monkeypatch.setattr(sys, "argv", [f"{name}.py"])
+    runpy.run_path(
+        str(SCRIPTS / f"{name}.py"), init_globals={"snakemake": smk}, run_name="__main__"
+    )

@@ -158,11 +158,10 @@ def test_workflow_scripts_show_the_displacement_from_the_same_reference(
         elif script == "viewer":
             args = [reference, step, "-o", out / "v.html", "--level", "2"]
         else:
-            args = [reference, step, "--level", "2", "--activity-png", out / "a.png"]
-            args += ["--displacement-png", out / "d.png"]
+            args = [reference, step, "--level", "2", "-o", out]
         res = subprocess.run([sys.executable, path, *args, *flags], capture_output=True, text=True)
         assert res.returncode == 0, res.stderr
-        return {p.name: p.read_bytes() for p in out.iterdir() if p.name != "a.png"}
+        return {p.name: p.read_bytes() for p in out.iterdir() if p.name != "activity.png"}
 
     expected = run(sym)
     assert run(activity) == expected  # from the step's sidecar: mirror: true

@@ -1,23 +1,22 @@
 """The sweep's two faces: ``spharm-mech sweep-point`` / ``sweep-gather`` and the workflow's
-``sweep_point.py`` / ``sweep_gather.py`` call the same stage functions and write the same
-files; the simulation config reaches ``simulate_shape`` in memory and is recorded as the
-run's ``simulation.yaml`` (README, "What each face exposes")."""
+``sweep_point.py`` / ``sweep_gather.py`` (run as their rules' jobs: ``run_as_rule``) call the
+same stage functions and write the same files; the simulation config reaches
+``simulate_shape`` in memory and is recorded as the run's ``simulation.yaml`` (README, "What
+each face exposes")."""
 
 from __future__ import annotations
 
 import json
-import runpy
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
+from _workflow_helpers import run_as_rule
 
 from spharm_mech.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = ROOT / "workflow" / "scripts"
 
 #: A point's full simulation config: L = 6, one γ step, coarse constraint meshes (~3 s).
 SIMULATION = {
@@ -29,13 +28,6 @@ SIMULATION = {
     "events": [{"name": "vf", "kind": "dorsal_band"}],
 }
 LABELS = {"sample": "s", "sweep": "tiny", "point": "p1", "events.vf.band_cells": "8"}
-
-
-def script(monkeypatch, name: str, *args) -> None:
-    """Run a workflow script by hand, in this process."""
-    monkeypatch.syspath_prepend(str(SCRIPTS))
-    monkeypatch.setattr(sys, "argv", [f"{name}.py", *map(str, args)])
-    runpy.run_path(str(SCRIPTS / f"{name}.py"), run_name="__main__")
 
 
 def untimed(frame: pd.DataFrame) -> pd.DataFrame:
@@ -56,19 +48,13 @@ def points(tmp_path_factory):
     labels = [f"--label={key}={value}" for key, value in LABELS.items()]
     cli_args = [shape, "--config", config, "-o", tmp / "cli/table.csv", "--run", tmp / "cli/run"]
     assert main(["sweep-point", *map(str, cli_args), *labels, "--dt", "5"]) == 0
-    params = tmp / "params.json"
-    params.write_text(json.dumps({"simulation": SIMULATION, "labels": LABELS, "dt": 5}))
     with pytest.MonkeyPatch.context() as monkeypatch:
-        script(
+        run_as_rule(
             monkeypatch,
             "sweep_point",
-            shape,
-            "-o",
-            tmp / "wf/table.csv",
-            "--run",
-            tmp / "wf/run",
-            "--params",
-            params,
+            input={"shape": shape},
+            output={"table": tmp / "wf/table.csv", "run": tmp / "wf/run"},
+            params={"simulation": SIMULATION, "labels": LABELS, "dt": 5},
         )
     faces = {face: (tmp / face / "table.csv", tmp / face / "run") for face in ("cli", "wf")}
     return faces, shape, config
@@ -114,8 +100,13 @@ def test_sweep_gather_cli_writes_the_workflow_scripts_files(points, tmp_path, mo
     assert (
         main(["sweep-gather", *map(str, tables), "-o", str(tmp_path / "cli"), "--axis", *axes]) == 0
     )
-    params = json.dumps({"axes": axes, "plot": {}})
-    script(monkeypatch, "sweep_gather", *tables, "-o", tmp_path / "wf", "--params", params)
+    from spharm_mech.stages.sweep import GATHERED  # the rule's outputs, by name
+
+    outputs = {key: tmp_path / "wf" / name for key, name in GATHERED.items()}
+    params = {"axes": axes, "plot": {}}
+    run_as_rule(
+        monkeypatch, "sweep_gather", input={"tables": tables}, output=outputs, params=params
+    )
     for name in ("table.csv", "verdict.txt", "heatmap.png", "depth_vs_width.png"):
         assert (tmp_path / "cli" / name).read_bytes() == (tmp_path / "wf" / name).read_bytes()
     table = pd.read_csv(tmp_path / "cli" / "table.csv")

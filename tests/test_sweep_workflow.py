@@ -148,23 +148,21 @@ def test_a_point_rerun_by_hand_gives_the_same_row(sweep_run, tmp_path):
     table = pd.read_csv(sweep_run / TABLE)
     row = table.iloc[-1]
     run = sweep_run / f"results/synthetic/sweep/tiny/points/{row['point']}/run"
-    params = {
-        "simulation": yaml.safe_load((run / "simulation.yaml").read_text()),
-        "labels": json.loads((run / "point.json").read_text())["labels"],
-    }
+    labels = json.loads((run / "point.json").read_text())["labels"]
     out = tmp_path / "table.csv"
-    (tmp_path / "params.json").write_text(json.dumps(params))
+    # by hand the script is ``spharm-mech sweep-point``: the recorded config and labels
     res = subprocess.run(
         [
             sys.executable,
             str(ROOT / "workflow" / "scripts" / "sweep_point.py"),
             str(sweep_run / "results/synthetic/shape.shp3"),
+            "--config",
+            str(run / "simulation.yaml"),
             "-o",
             str(out),
             "--run",
             str(tmp_path / "run"),
-            "--params",
-            str(tmp_path / "params.json"),
+            *(f"--label={key}={value}" for key, value in labels.items()),
         ],
         capture_output=True,
         text=True,

@@ -73,7 +73,7 @@ def test_cli_threads_option_and_bad_value(tmp_path):
     )
     assert res.returncode == 2 and "--threads: threads must be an integer >= 1" in res.stderr
     res = subprocess.run(
-        [sys.executable, script, str(sphere), "-o", str(tmp_path / "m.csv"), "--threads", "1"],
+        [sys.executable, script, str(sphere), "--csv", str(tmp_path / "m.csv"), "--threads", "1"],
         capture_output=True,
         text=True,
     )

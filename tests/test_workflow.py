@@ -481,7 +481,7 @@ def test_scripts_run_by_hand(run, tmp_path):
     assert res.returncode == 0 and "measures" in res.stdout
     out = tmp_path / "m.csv"
     res = subprocess.run(
-        [sys.executable, script, run / "results" / "synthetic" / "shape.shp3", "-o", out],
+        [sys.executable, script, run / "results" / "synthetic" / "shape.shp3", "--csv", out],
         capture_output=True,
         text=True,
     )

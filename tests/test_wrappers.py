@@ -1,6 +1,9 @@
 """One wrapper per stage under both faces: each rule's script calls one function of
 spharm_mech.stages, the one a ``spharm-mech`` sub-command calls too, and both faces give
-the same files (README, "What each face exposes").
+the same files (README, "What each face exposes"). By hand a script *is* its sub-command.
+
+The script side of a comparison runs as its rule's job would (``run_as_rule``: a
+``snakemake`` object injected), so what the rule passes is what is checked.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from _workflow_helpers import run_as_rule
 
 from spharm_mech.conventions import coefficient_index
 from spharm_mech.io.shp3 import write_shp3
@@ -122,34 +126,68 @@ def test_scripts_call_stage_functions_directly_not_by_name():
     assert dispatch_by_name(old) == ["analysis"]
 
 
-def logic_lines(path: Path) -> int:
-    """Lines of a script that are not blank, comments or docstrings."""
-    tree = ast.parse(path.read_text())
-    doc_lines = set()
-    for node in ast.walk(tree):
-        body = getattr(node, "body", None)
-        if isinstance(body, list) and body and isinstance(body[0], ast.Expr):
-            value = body[0].value
-            if isinstance(value, ast.Constant) and isinstance(value.value, str):
-                doc_lines.update(range(body[0].lineno, body[0].end_lineno + 1))
-    lines = path.read_text().splitlines()
-    return sum(
-        1
-        for i, line in enumerate(lines, 1)
-        if line.strip() and not line.strip().startswith("#") and i not in doc_lines
-    )
+#: Most lines a rule's script may have, docstring included: a call of one stage
+#: function under Snakemake, its sub-command by hand (issue 12: "about 30 lines or fewer").
+MAX_SCRIPT_LINES = 35
+
+#: Options only the script face has (workflow/scripts/_common.py: script_parser).
+SCRIPT_FACE_OPTIONS = {"--threads", "--log"}
 
 
-@pytest.mark.parametrize("name", sorted(set(rule_scripts()) - set(KNOWN_GAPS) - {"simulate"}))
+@pytest.mark.parametrize("name", sorted(rule_scripts()))
 def test_rule_scripts_are_short(name):
-    # the argument definitions of the by-hand face included
-    assert logic_lines(SCRIPTS / f"{name}.py") <= 40, name
+    lines = len((SCRIPTS / f"{name}.py").read_text().splitlines())
+    assert lines <= MAX_SCRIPT_LINES, f"{name}.py: {lines} lines"
 
 
-def test_the_logic_line_count_skips_docstrings_and_comments(tmp_path):
-    path = tmp_path / "s.py"
-    path.write_text('"""doc\n\nmore"""\n\n# note\nx = 1\n\n\ndef f():\n    """d"""\n    return x\n')
-    assert logic_lines(path) == 3
+def script_command(path: Path) -> str | None:
+    """The ``spharm-mech`` sub-command a script is by hand: the string argument of its
+    module-level ``run_script(__doc__, "<sub-command>", _smk, globals())``."""
+    for node in ast.parse(path.read_text()).body:
+        call = node.value if isinstance(node, ast.Expr) else None
+        if isinstance(call, ast.Call) and getattr(call.func, "id", None) == "run_script":
+            command = call.args[1] if len(call.args) > 1 else None
+            if isinstance(command, ast.Constant) and isinstance(command.value, str):
+                return command.value
+    return None
+
+
+def imported_modules(path: Path) -> set[str]:
+    """Top-level names of the modules ``path`` imports."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def listed_options(argv: list) -> set[str]:
+    """The ``--xxx`` option strings ``argv --help`` lists (its lines ``  -o X, --output X``)."""
+    res = subprocess.run([*map(str, argv), "--help"], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    listed = [
+        re.split(r"\s{2,}", line.strip())[0]
+        for line in res.stdout.splitlines()
+        if line.startswith("  -")
+    ]
+    return {option for text in listed for option in re.findall(r"--[a-z][\w-]*", text)}
+
+
+@pytest.mark.parametrize("name", sorted(rule_scripts()))
+def test_by_hand_each_rule_script_is_its_sub_command(name):
+    """``python <script>.py --help`` lists the options of ``spharm-mech <sub-command>``,
+    plus --threads and --log: the script's face is the sub-command's parser, not one of
+    its own."""
+    path = SCRIPTS / f"{name}.py"
+    command = script_command(path)
+    assert command, f"{name}.py: no run_script(__doc__, '<sub-command>', _smk, globals())"
+    assert "argparse" not in imported_modules(path), f"{name}.py builds a parser of its own"
+    cli_options = listed_options([sys.executable, "-m", "spharm_mech.cli", command])
+    script_options = listed_options([sys.executable, path])
+    assert "--help" in cli_options and len(cli_options) >= 2, cli_options
+    assert script_options - SCRIPT_FACE_OPTIONS == cli_options, name
 
 
 def test_the_rule_parser_finds_named_and_generated_rules():
@@ -177,14 +215,6 @@ def cli(*args) -> subprocess.CompletedProcess:
     return res
 
 
-def script(name: str, *args) -> subprocess.CompletedProcess:
-    res = subprocess.run(
-        [sys.executable, SCRIPTS / f"{name}.py", *map(str, args)], capture_output=True, text=True
-    )
-    assert res.returncode == 0, res.stderr
-    return res
-
-
 @pytest.fixture(scope="module")
 def inflated(tmp_path_factory):
     """A sphere of radius 10 µm and the same material points inflated to 12 µm."""
@@ -192,14 +222,28 @@ def inflated(tmp_path_factory):
     return write_shp3(sphere(10.0), tmp / "ref.shp3"), write_shp3(sphere(12.0), tmp / "def.shp3")
 
 
-def test_export_writes_the_displacement_like_the_workflow(inflated, tmp_path):
+def test_export_writes_the_displacement_like_the_workflow(inflated, tmp_path, monkeypatch):
     import meshio
 
     ref, deformed = inflated
-    cli("export", deformed, "-o", tmp_path / "cli.vtk", "--level", 2, "--reference", ref,
-        "--no-mirror")
-    script("export_mesh", deformed, "-o", tmp_path / "wf.vtk", "--level", 2, "--reference", ref,
-           "--no-mirror")
+    cli(
+        "export",
+        deformed,
+        "-o",
+        tmp_path / "cli.vtk",
+        "--level",
+        2,
+        "--reference",
+        ref,
+        "--no-mirror",
+    )
+    run_as_rule(
+        monkeypatch,
+        "export_mesh",
+        input={"shape": deformed, "reference": ref},
+        output={"mesh": tmp_path / "wf.vtk"},
+        params={"level": 2, "mirror": False},
+    )
     assert (tmp_path / "cli.vtk").read_bytes() == (tmp_path / "wf.vtk").read_bytes()
     data = meshio.read(tmp_path / "cli.vtk").point_data
     # every material point moved 2 µm outward
@@ -207,28 +251,45 @@ def test_export_writes_the_displacement_like_the_workflow(inflated, tmp_path):
     np.testing.assert_allclose(data["displacement_magnitude"], 2.0, atol=1e-9)
 
 
-def test_measure_csv_is_the_workflow_table(inflated, tmp_path):
+def test_measure_csv_is_the_workflow_table(inflated, tmp_path, monkeypatch):
     ref, _ = inflated
     cli("measure", ref, "--csv", tmp_path / "cli.csv")
-    script("measure", ref, "-o", tmp_path / "wf.csv")
+    run_as_rule(monkeypatch, "measure", input={"shape": ref}, output={"table": tmp_path / "wf.csv"})
     assert (tmp_path / "cli.csv").read_text() == (tmp_path / "wf.csv").read_text()
     row = pd.read_csv(tmp_path / "cli.csv").iloc[0]
     assert row["area"] == pytest.approx(4 * np.pi * 100, rel=1e-10)
     assert row["volume"] == pytest.approx(4 / 3 * np.pi * 1000, rel=1e-10)
 
 
-def test_steps_table_from_a_hand_written_summary(tmp_path):
+def test_steps_table_from_a_hand_written_summary(tmp_path, monkeypatch):
     summary = {
         "steps": [
-            {"folder": "step00_gamma2", "gamma": 2.0, "energy": {"total": 1.5, "bending": 1.0},
-             "volume_error": 1e-9, "evaluations": 12, "converged": True},
-            {"folder": "step01_gamma20", "gamma": 20.0, "energy": {"total": 7.25, "bending": 5.0},
-             "volume_error": 2e-9, "evaluations": 40, "converged": False},
+            {
+                "folder": "step00_gamma2",
+                "gamma": 2.0,
+                "energy": {"total": 1.5, "bending": 1.0},
+                "volume_error": 1e-9,
+                "evaluations": 12,
+                "converged": True,
+            },
+            {
+                "folder": "step01_gamma20",
+                "gamma": 20.0,
+                "energy": {"total": 7.25, "bending": 5.0},
+                "volume_error": 2e-9,
+                "evaluations": 40,
+                "converged": False,
+            },
         ]
     }
     (tmp_path / "summary.json").write_text(json.dumps(summary))
     cli("steps-table", tmp_path / "summary.json", "-o", tmp_path / "cli.csv")
-    script("steps_table", tmp_path / "summary.json", "-o", tmp_path / "wf.csv")
+    run_as_rule(
+        monkeypatch,
+        "steps_table",
+        input={"summary": tmp_path / "summary.json"},
+        output={"table": tmp_path / "wf.csv"},
+    )
     assert (tmp_path / "cli.csv").read_text() == (tmp_path / "wf.csv").read_text()
     table = pd.read_csv(tmp_path / "cli.csv")
     assert list(table["step"]) == ["step00_gamma2", "step01_gamma20"]
@@ -256,11 +317,11 @@ def test_synthetic_noise_moves_the_points_by_sigma_and_is_seeded(tmp_path):
     ).read_bytes()
 
 
-def test_synthetic_without_noise_equals_the_workflow_script(tmp_path):
+def test_synthetic_without_noise_equals_the_workflow_script(tmp_path, monkeypatch):
     cli("synthetic", "-o", tmp_path, "--lmax", 8, "--n-nuclei", 300)
-    params = json.dumps({"lmax": 8, "n_nuclei": 300})
-    script("synthetic_embryo", "--shape", tmp_path / "wf.shp3", "--nuclei", tmp_path / "wf.csv",
-           "--params", params)
+    outputs = {"shape": tmp_path / "wf.shp3", "nuclei": tmp_path / "wf.csv"}
+    params = {"synthetic": {"lmax": 8, "n_nuclei": 300}}
+    run_as_rule(monkeypatch, "synthetic_embryo", output=outputs, params=params)
     assert (tmp_path / "nuclei.csv").read_text() == (tmp_path / "wf.csv").read_text()
 
 
@@ -273,16 +334,20 @@ def test_a_negative_noise_is_one_line(tmp_path):
     assert res.returncode == 2 and res.stderr.startswith("spharm-mech: error: point_noise")
 
 
-def test_an_unknown_params_key_names_the_block(inflated, tmp_path):
+def test_an_unknown_params_key_names_the_block(inflated, tmp_path, monkeypatch, capsys):
     ref, deformed = inflated
-    res = subprocess.run(
-        [sys.executable, SCRIPTS / "predict.py", ref, deformed, "-o", tmp_path,
-         "--params", json.dumps({"dt": 5, "levle": 3})],
-        capture_output=True,
-        text=True,
-    )
-    assert res.returncode == 2
-    assert "unknown keys ['levle']" in res.stderr and "Traceback" not in res.stderr
+    with pytest.raises(SystemExit) as exit:
+        run_as_rule(
+            monkeypatch,
+            "predict",
+            input={"reference": ref, "deformed": deformed},
+            output={"fields": tmp_path / "fields.csv"},
+            params={"analysis": {"dt": 5, "levle": 3}, "mirror": None},
+        )
+    err = capsys.readouterr().err
+    assert exit.value.code == 2
+    assert "unknown keys ['levle']" in err and "Traceback" not in err
+    assert err.startswith("spharm-mech: error: ") and len(err.splitlines()) == 1
 
 
 @pytest.fixture(scope="module")
@@ -312,23 +377,57 @@ def in_process(monkeypatch, name: str, *args) -> None:
         return
     monkeypatch.syspath_prepend(str(SCRIPTS))
     monkeypatch.setattr(sys, "argv", [f"{name}.py", *argv])
-    runpy.run_path(str(SCRIPTS / f"{name}.py"), run_name="__main__")
+    with pytest.raises(SystemExit) as exit:  # by hand a script exits as the CLI would
+        runpy.run_path(str(SCRIPTS / f"{name}.py"), run_name="__main__")
+    assert exit.value.code == 0
 
 
 def test_scenario_figures_and_viewer_equal_the_workflow_scripts(small_run, tmp_path, monkeypatch):
     activity, steps = small_run
-    in_process(monkeypatch, None, "plot-scenario", activity, steps[-1], "-o", tmp_path / "cli",
-               "--level", 2, "--no-mirror")
+    in_process(
+        monkeypatch,
+        None,
+        "plot-scenario",
+        activity,
+        steps[-1],
+        "-o",
+        tmp_path / "cli",
+        "--level",
+        2,
+        "--no-mirror",
+    )
     wf = tmp_path / "wf"
-    wf.mkdir()
-    in_process(monkeypatch, "plot_scenario", activity, steps[-1], "--level", 2, "--no-mirror",
-               "--activity-png", wf / "activity.png", "--displacement-png", wf / "displacement.png")
+    run_as_rule(
+        monkeypatch,
+        "plot_scenario",
+        input={"activity": activity, "final": steps[-1]},
+        output={"activity": wf / "activity.png", "displacement": wf / "displacement.png"},
+        params={"level": 2, "mirror": False},
+    )
     for name in ("activity.png", "displacement.png"):
         assert (tmp_path / "cli" / name).read_bytes() == (wf / name).read_bytes(), name
-    for face, out in ((None, "cli.html"), ("viewer", "wf.html")):
-        args = ("viewer",) if face is None else ()
-        in_process(monkeypatch, face, *args, activity, *steps, "-o", tmp_path / out,
-                   "--level", 2, "--title", "t", "--no-mirror")
+    in_process(
+        monkeypatch,
+        None,
+        "viewer",
+        activity,
+        *steps,
+        "-o",
+        tmp_path / "cli.html",
+        "--level",
+        2,
+        "--title",
+        "s / vf",
+        "--no-mirror",
+    )
+    run_as_rule(
+        monkeypatch,
+        "viewer",
+        input={"reference": activity, "steps": steps},
+        output={"html": tmp_path / "wf.html"},
+        params={"level": 2, "mirror": False},
+        wildcards={"sample": "s", "scenario": "vf"},
+    )
     page = (tmp_path / "cli.html").read_text()
     assert page == (tmp_path / "wf.html").read_text()
     assert "γ = 2 (step 0)" in page and "γ = 20 (step 1)" in page
@@ -343,9 +442,10 @@ def test_analysis_dt_and_the_mechanics_reach_the_symmetry_study(inflated, tmp_pa
 
     rules = (ROOT / "workflow" / "rules" / "analysis.smk").read_text()
     rule = rules.split("rule symmetry_study")[1].split("script:")[0]
-    assert 'dt=config["analysis"]["dt"]' in rule and '"dt": s.params.dt' in (
-        SCRIPTS / "symmetry_study.py"
-    ).read_text()
+    assert (
+        'dt=config["analysis"]["dt"]' in rule
+        and '"dt": float(s.params.dt)' in (SCRIPTS / "symmetry_study.py").read_text()
+    )
     seen = {}
 
     def fake_study(shape, event, config, replicates, lmax, out_dir, **kwargs):
@@ -367,12 +467,33 @@ def test_analysis_dt_and_the_mechanics_reach_the_symmetry_study(inflated, tmp_pa
     assert list(seen["config"].gamma_steps) == [3.0] and seen["config"].stiffness_ratio == 7.0
     assert seen["event"].name == "m"
     assert yaml.safe_load((tmp_path / "mem" / "simulation.yaml").read_text()) == mechanics
-    # the script by hand: params dt and replicates, the mechanics from a file
+    # the script as the rule runs it: its symmetry block, dt and the mechanics in memory
+    seen.clear()
+    run_as_rule(
+        monkeypatch,
+        "symmetry_study",
+        input={"shape": ref},
+        output={"summary": tmp_path / "rule" / "summary.csv"},
+        params={"symmetry": {"replicates": 1}, "dt": 2.5, "simulation": mechanics},
+    )
+    assert seen["dt"] == 2.5 and seen["replicates"] == 1 and seen["event"].name == "m"
+    assert yaml.safe_load((tmp_path / "rule" / "simulation.yaml").read_text()) == mechanics
+    # the script by hand (= spharm-mech symmetry): --dt, --replicates, the mechanics' file
     seen.clear()
     (tmp_path / "sim.yaml").write_text(yaml.safe_dump(mechanics))
-    params = json.dumps({"dt": 2.5, "replicates": 1})
-    in_process(monkeypatch, "symmetry_study", ref, tmp_path / "sim.yaml", "-o", tmp_path / "f",
-               "--params", params)
+    in_process(
+        monkeypatch,
+        "symmetry_study",
+        ref,
+        "-o",
+        tmp_path / "f",
+        "--config",
+        tmp_path / "sim.yaml",
+        "--dt",
+        2.5,
+        "--replicates",
+        1,
+    )
     assert seen["dt"] == 2.5 and seen["replicates"] == 1 and seen["event"].name == "m"
 
 
@@ -383,10 +504,24 @@ def test_reconstruct_from_a_shape_equals_the_workflow_script(tmp_path, monkeypat
     co[coefficient_index(1, 1), 0], co[coefficient_index(1, -1), 1] = 14 / 3**0.5, 10 / 3**0.5
     co[coefficient_index(1, 0), 2] = 8 / 3**0.5
     write_shp3(SHShape(co), tmp_path / "in.shp3")
-    in_process(monkeypatch, None, "reconstruct", "--shape", tmp_path / "in.shp3", "-o",
-               tmp_path / "cli.shp3", "--lmax", 2)
-    in_process(monkeypatch, "reconstruct", "--shape", tmp_path / "in.shp3", "-o",
-               tmp_path / "wf.shp3", "--params", json.dumps({"lmax": 2}))
+    in_process(
+        monkeypatch,
+        None,
+        "reconstruct",
+        "--shape",
+        tmp_path / "in.shp3",
+        "-o",
+        tmp_path / "cli.shp3",
+        "--lmax",
+        2,
+    )
+    run_as_rule(
+        monkeypatch,
+        "reconstruct",
+        input={"shape": tmp_path / "in.shp3"},
+        output={"shape": tmp_path / "wf.shp3"},
+        params={"reconstruct": {"lmax": 2}},
+    )
     assert (tmp_path / "cli.shp3").read_bytes() == (tmp_path / "wf.shp3").read_bytes()
     out = read_shp3(tmp_path / "cli.shp3")
     assert out.lmax == 2

@@ -48,20 +48,53 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def command_parser(command: str) -> argparse.ArgumentParser:
+    """The parser of one sub-command: what ``spharm-mech <command>`` parses after its name.
+
+    A fresh parser each call (a workflow script adds its own ``--threads``/``--log``).
+    """
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices[command]
+
+
+#: Bad input: one line and exit status 2, never a traceback.
+INPUT_ERRORS = (InputError, FileNotFoundError, IsADirectoryError, PermissionError)
+
+
+def error_line(exc: BaseException) -> str | None:
+    """The one-line message of bad input (:data:`INPUT_ERRORS`), else None."""
+    if isinstance(exc, InputError):
+        return f"spharm-mech: error: {exc}"
+    if isinstance(exc, INPUT_ERRORS):
+        return f"spharm-mech: error: {exc.filename}: {exc.strerror}"
+    return None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run parsed arguments (``args.threads``, ``args.func``); returns the exit status."""
+    from spharm_mech.threads import limit_threads
+
+    limit_threads(args.threads)  # before any work: one BLAS thread unless asked
+    return args.func(args)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
-        from spharm_mech.threads import limit_threads
-
-        limit_threads(args.threads)  # before any work: one BLAS thread unless asked
-        return args.func(args)
-    except InputError as exc:
-        print(f"spharm-mech: error: {exc}", file=sys.stderr)
-        return 2
-    except (FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        print(f"spharm-mech: error: {exc.filename}: {exc.strerror}", file=sys.stderr)
+        return run(args)
+    except INPUT_ERRORS as exc:
+        print(error_line(exc), file=sys.stderr)
         return 2
 
 
-__all__ = ["SUBCOMMANDS", "build_parser", "main"]
+__all__ = [
+    "INPUT_ERRORS",
+    "SUBCOMMANDS",
+    "build_parser",
+    "command_parser",
+    "error_line",
+    "main",
+    "run",
+]

@@ -146,6 +146,24 @@ def _add_surface_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--spacing", type=float, help="surfacing grid step, um (default extent/200)")
 
 
+#: The rest of the workflow's ``reconstruct`` block (ReconstructConfig): (field, type, help).
+_BLOCK_OPTIONS = (
+    ("conformal_weight", float, "conformal term of the sphere map's area relaxation"),
+    ("field_neighbours", int, "k of the k-NN transfer of point values to vertices"),
+    ("field_sigma", float, "its Gaussian width, um (default: median nucleus spacing)"),
+    ("max_hole_edges", int, "a mesh: refuse to close a hole with more boundary edges"),
+    ("min_points", int, "fewest points the readers accept"),
+)
+
+
+def _add_block_options(p: argparse.ArgumentParser) -> None:
+    """:data:`_BLOCK_OPTIONS` as ``--conformal-weight`` and so on, defaults from the config."""
+    d = ReconstructConfig()
+    for name, kind, text in _BLOCK_OPTIONS:
+        flag = "--" + name.replace("_", "-")
+        p.add_argument(flag, type=kind, default=getattr(d, name), help=text)
+
+
 def _add_chain_options(p: argparse.ArgumentParser, func, *, surface: bool = True) -> None:
     """The output, the chain's options (surfacing if ``surface``, fit, pose) and ``func``."""
     add_output(p, "output .shp3")
@@ -190,6 +208,7 @@ def add_reconstruct(sub) -> None:
         "--shape", type=Path, help="an SH shape (.shp3 [+ .json sidecar]): truncate and align"
     )
     _add_chain_options(p, cmd_reconstruct)
+    _add_block_options(p)
 
 
 def add_convergence(sub) -> None:

@@ -1,34 +1,22 @@
-"""Synthetic tracks (plain + TrackMate CSV) and cells from a known deformed shape.
+"""Synthetic tracks (plain + TrackMate CSV) and cells from a known deformed shape, with
+the rule's ``observations`` block. The truth must be a different run from the one the
+observations are compared with; every output says source = synthetic.
 
-Calls :func:`spharm_mech.stages.analysis.make_synthetic`
-(``spharm-mech synthetic-observations``) with the rule's ``observations`` block. The truth
-must be a different run from the one the observations are compared with; every output
-says source = synthetic.
+Stage :func:`spharm_mech.stages.analysis.make_synthetic`; by hand
+``spharm-mech synthetic-observations``.
 """
 
-from _common import REFERENCE, output_folder, pop_mirror, positional_script
+from _common import mirror_param, output_folder, run_script
 
 
-def run(reference: str, truth: str, out_dir: str, params: dict, log=print) -> None:
+def _smk(s, log) -> None:
     from spharm_mech.analysis.config import ObservationsConfig
     from spharm_mech.stages.analysis import make_synthetic
     from spharm_mech.stages.config import config_from, given
 
-    mirror, rest = pop_mirror(params)
-    config = config_from(ObservationsConfig, rest, "observations")
-    make_synthetic(reference, truth, out_dir, **given(config), mirror=mirror, log=log)
+    config = given(config_from(ObservationsConfig, dict(s.params.observations), "observations"))
+    files = (s.input.reference, s.input.truth, output_folder(s.output.tracks))
+    make_synthetic(*files, **config, mirror=mirror_param(dict(s.params)), log=log)
 
 
-def _smk(s, log) -> None:
-    params = {**s.params.observations, "mirror": s.params.mirror}
-    run(s.input.reference, s.input.truth, output_folder(s.output.tracks), params, log)
-
-
-positional_script(
-    __doc__,
-    run,
-    [REFERENCE, ("truth", "the deformed shape the observations follow")],
-    _smk,
-    globals(),
-    params_help='JSON object or file, e.g. {"n_tracks": 300}',
-)
+run_script(__doc__, "synthetic-observations", _smk, globals())
