@@ -31,7 +31,8 @@ DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
 def main(scenario: str, model: str, gammas: str, out: str, lmax: int = 36) -> None:
     shape = read_shp3(DATA / "spharm_mech_original" / "vfi_result.shp3")
     shape, _ = canonical_alignment(shape, ventral_field="sna__6", anterior_field="Dfd__6")
-    shape = shape.truncate(lmax)
+    # mirror symmetry on: the maps are built on the shell the solver deforms (the stage's way)
+    shape = symmetrize(shape.truncate(lmax))
     event = ventral_furrow_event() if scenario == "vf" else mesoderm_event()
     activity = activity_map(shape, event, grid=shape.grid())
     print(f"{scenario}: active area fraction {activity.area_fraction:.4f}")

@@ -32,11 +32,11 @@ def vfi_problem(data_dir: Path, lmax: int = 36):
     """Canonical, symmetrised BDTNP embryo and its dorsal-band activity on the default grid."""
     from spharm_mech.activity import activity_map, ventral_furrow_event
     from spharm_mech.io.shp3 import read_shp3
-    from spharm_mech.surface.align import canonical_alignment
+    from spharm_mech.surface.align import canonical_alignment, symmetrize
 
     shape = read_shp3(Path(data_dir) / "spharm_mech_original" / "vfi_result.shp3")
     shape, _ = canonical_alignment(shape, ventral_field="sna__6", anterior_field="Dfd__6")
-    shape = shape.truncate(lmax)
+    shape = symmetrize(shape.truncate(lmax))  # as the simulate stage builds its maps
     activity = activity_map(shape, ventral_furrow_event(), grid=shape.grid()).values_grid
     return shape, activity
 
