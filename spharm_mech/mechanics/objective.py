@@ -131,6 +131,10 @@ class PenalisedObjective:
     best, best_x : float, (n,) float or None
         Lowest value among volume-feasible iterates (|ΔV|/V ≤ :data:`FEASIBLE_VOLUME_ERROR`)
         and its free vector, since the last :meth:`reset_best`.
+    uncrossed, uncrossed_x : float, (n,) float or None
+        The same among iterates where no self-contact pair has crossed (every gap above
+        minus the contact distance): where the next penalty level restarts when the fold
+        went through itself (:mod:`spharm_mech.mechanics.finishing`).
     f_trace : list of float
         Values since the last :meth:`reset_best` (the stall test of the restarts).
     x : (n,) float
@@ -179,9 +183,12 @@ class PenalisedObjective:
         self.t0 = time.perf_counter()
 
     def reset_best(self) -> None:
-        """Forget the best feasible iterate and the value trace (a new penalty level)."""
+        """Forget the best feasible (and un-crossed) iterate and the value trace (a new
+        penalty level: values of different weights do not compare)."""
         self.best = np.inf
         self.best_x: NDArray[np.float64] | None = None
+        self.uncrossed = np.inf
+        self.uncrossed_x: NDArray[np.float64] | None = None
         self.f_trace: list[float] = []
 
     def __call__(self, y: NDArray[np.float64], grad: NDArray[np.float64]) -> float:
@@ -209,9 +216,26 @@ class PenalisedObjective:
         err = abs(terms.volume - self.target_volume) / self.target_volume
         if err <= FEASIBLE_VOLUME_ERROR and total < self.best:
             self.best, self.best_x = total, x.copy()
+        if err <= FEASIBLE_VOLUME_ERROR and total < self.uncrossed and not self.crossed():
+            self.uncrossed, self.uncrossed_x = total, x.copy()
         self.f_trace.append(total)
         self._progress(terms, err)
         return total
+
+    def crossed(self) -> bool:
+        """Whether a self-contact pair of the last evaluation lies deeper than the contact
+        distance on the wrong side of the other's tangent plane.
+
+        Sheets that went through each other leave each other's search radius, so a stiffer
+        penalty cannot pull them back; a strongly tilted pair can show such a gap without a
+        crossing, and a stiffer penalty stalls on it just the same (synthetic egg, L = 8,
+        γ 20 → 100: the step failed at gap −5.2 µm, and converged with a +3.5 µm gap when
+        restarted from before it). Either way the next penalty level restarts from before.
+        """
+        self_contact = self.contact.self_contact if self.contact is not None else None
+        if self_contact is None or self_contact.n_pairs == 0:
+            return False
+        return self_contact.min_gap < -self_contact.contact_distance
 
     def _progress(self, terms, err: float) -> None:
         """A progress line every ``settings.progress_interval`` seconds."""
