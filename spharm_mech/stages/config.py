@@ -108,7 +108,7 @@ def config_from(cls: type[C], data: Mapping[str, Any] | None, where: str = "para
     cls : dataclass type
         E.g. :class:`~spharm_mech.analysis.config.PredictConfig`.
     data : mapping or None
-        Keys given (a rule's ``params`` block, a ``--params`` JSON object).
+        Keys given (a rule's ``params`` block, or the command line's options).
     where : str
         Named in the error (the file or block the keys came from).
 
