@@ -1,8 +1,10 @@
 """A mirrored simulation deforms the mirror projection of its shape: the analysis must too.
 
 One real (small, one-step) run of the simulate stage on a mirror-asymmetric outline;
-predictions and comparisons from its unprojected ``activity.shp3`` must equal those
-from the projected one, whether the step's sidecar says so or not.
+predictions and comparisons from the unprojected outline (the run's input, e.g. what a
+user hands the analysis) must equal those from the projected one, whether the step's
+sidecar says so or not. The run's own ``activity.shp3`` is that projection already (its
+maps are built on the shell the solver deforms).
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ from spharm_mech.synthetic.embryo import synthetic_embryo
 
 @pytest.fixture(scope="module")
 def mirrored_run(tmp_path_factory):
-    """(activity.shp3, symmetrised copy, step shape.shp3) of a mirror: true run (~1 s)."""
+    """(the run's unprojected input, its projection, step shape.shp3) of a mirror: true
+    run (~1 s)."""
     tmp = tmp_path_factory.mktemp("mirror")
     shape = synthetic_embryo(lmax=6, n_nuclei=400).shape
     degree, _ = degree_order(shape.lmax)
@@ -46,9 +49,14 @@ def mirrored_run(tmp_path_factory):
     )
     assert summary["mirror"] is True
     step = next((tmp / "out" / summary["steps"][0]["folder"]).glob("shape*.shp3"))
-    activity = tmp / "out" / "activity.shp3"
-    sym = write_shp3(symmetrize(read_shp3(activity)), tmp / "activity_symmetrised.shp3")
-    return activity, sym, step
+    # the run built its maps on the projection of its input and wrote it as activity.shp3
+    written = read_shp3(tmp / "out" / "activity.shp3")
+    outline = read_shp3(tmp / "embryo.shp3").coeffs
+    np.testing.assert_array_equal(written.coeffs, symmetrize(written.copy(coeffs=outline)).coeffs)
+    # the input outline with the run's maps: an unprojected reference (plots need the maps)
+    unprojected = write_shp3(written.copy(coeffs=outline), tmp / "unprojected.shp3")
+    sym = write_shp3(symmetrize(read_shp3(unprojected)), tmp / "unprojected_symmetrised.shp3")
+    return unprojected, sym, step
 
 
 def test_the_step_records_mirror_and_is_symmetric_unlike_its_reference(mirrored_run):

@@ -487,7 +487,14 @@ class SelfContact:
         kernel = kernel_base**2
         s_ij = np.sum(rel * normal[j], axis=1)  # i in front of j
         s_ji = -np.sum(rel * normal[i], axis=1)  # j in front of i
-        self.min_gap = float(min(s_ij.min(), s_ji.min()))
+        # the closest approach of facing sheets (normals > 120° apart): a strongly tilted
+        # pair (the walls at a fold's bottom) can show a negative tangent-plane gap without
+        # any crossing, and its kernel weight is small; the penalty levels and the crossing
+        # test read this value (synthetic egg L = 8, γ = 100: an all-pairs minimum of
+        # −5.2 µm on a shell the exact test found not self-intersecting)
+        facing = np.sum(normal[i] * normal[j], axis=1) < -0.5
+        if facing.any():
+            self.min_gap = float(min(s_ij[facing].min(), s_ji[facing].min()))
         short_ij = np.maximum(self.contact_distance - s_ij, 0.0)
         short_ji = np.maximum(self.contact_distance - s_ji, 0.0)
         scale = self.weight * self.omega[i] * self.omega[j] / self.area**2

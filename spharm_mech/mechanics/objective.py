@@ -223,15 +223,10 @@ class PenalisedObjective:
         return total
 
     def crossed(self) -> bool:
-        """Whether a self-contact pair of the last evaluation lies deeper than the contact
-        distance on the wrong side of the other's tangent plane.
-
-        Sheets that went through each other leave each other's search radius, so a stiffer
-        penalty cannot pull them back; a strongly tilted pair can show such a gap without a
-        crossing, and a stiffer penalty stalls on it just the same (synthetic egg, L = 8,
-        γ 20 → 100: the step failed at gap −5.2 µm, and converged with a +3.5 µm gap when
-        restarted from before it). Either way the next penalty level restarts from before.
-        """
+        """Whether facing sheets of the last evaluation lie deeper than the contact distance
+        on the wrong side of each other (:attr:`SelfContact.min_gap`): sheets that went
+        through each other leave each other's search radius, so a stiffer penalty cannot
+        pull them back, and the next penalty level restarts from before the crossing."""
         self_contact = self.contact.self_contact if self.contact is not None else None
         if self_contact is None or self_contact.n_pairs == 0:
             return False
