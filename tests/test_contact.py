@@ -30,7 +30,7 @@ def _exact_ellipsoid_distance(p: np.ndarray, axes: np.ndarray) -> np.ndarray:
         def on_surface(t, q=q):
             return np.sum((axes * q / (axes**2 + t)) ** 2) - 1.0
 
-        t = brentq(on_surface, -(axes.min() ** 2) + 1e-9, 1e6, xtol=1e-14, rtol=1e-15)
+        t = brentq(on_surface, -axes.min() ** 2 + 1e-9, 1e6, xtol=1e-14, rtol=1e-15)
         foot = axes**2 * q / (axes**2 + t)
         out[k] = np.sign(t) * np.linalg.norm(q - foot)
     return out
@@ -208,7 +208,6 @@ def test_two_patches_pushed_together_rest_at_the_contact_distance_without_crossi
     contact = SelfContact(
         reference[0], weights, +1, contact_distance=delta, radius=3.0, exclusion=9.0
     )
-
     def height_force(z: float) -> float:
         """dE/dz of E = P + load z (the upper patch's points are the last n columns)."""
         _, grads = contact(both(z), True)
@@ -395,55 +394,3 @@ def test_compiled_displacement_checks_match_numpy():
         flat_p, flat_r = points.reshape(3, -1).T.copy(), reference.reshape(3, -1).T.copy()
         moved = np.sum((flat_p - flat_r) ** 2, axis=1) >= reach2
         assert any_moved(flat_p, flat_r, reach2) == bool(moved.any())
-
-
-def test_the_objective_remembers_the_best_iterate_before_the_fold_crossed_itself():
-    """A pancake (two sheets 6 µm apart, inner faces facing) made from a sphere is a crossed
-    self-contact state (gap −6 µm < −δ); the sphere itself is not. The objective keeps the
-    un-crossed iterate as the restart point of the next penalty level
-    (mechanics.finishing) and never the crossed one, though that one may be its best."""
-    from spharm_mech.conventions import coefficient_index
-    from spharm_mech.mechanics.energy import ShellEnergy
-    from spharm_mech.mechanics.objective import PenalisedObjective, contact_penalty
-    from spharm_mech.mechanics.simulate import SimulationConfig, make_self_contact
-    from spharm_mech.mechanics.solve import FreeCoefficients, SolverSettings
-
-    lmax = 6
-    sphere = np.zeros(((lmax + 1) ** 2, 3))
-    for axis, m in ((0, 1), (1, -1), (2, 0)):
-        sphere[coefficient_index(1, m), axis] = 60.0 / np.sqrt(3)
-    pancake = sphere.copy()
-    pancake[coefficient_index(1, 0), 2] = 3.0 / np.sqrt(3)  # semi-axes 60, 60, 3 µm
-    config = SimulationConfig(mirror=False)
-    energy = ShellEnergy(sphere, config.material)
-    self_contact = make_self_contact(energy, config)
-    free = FreeCoefficients(sphere, mirror=False)
-    objective = PenalisedObjective(
-        energy,
-        free,
-        energy(sphere, gradient=False).volume,
-        contact=contact_penalty(energy, free, None, self_contact),
-        by_scaling=False,
-        settings=SolverSettings(progress_interval=0),
-        label="test",
-        log=lambda line: None,
-        show_membrane=False,
-    )
-    # a pancake of the sphere's volume would need other axes; feasibility is by volume, so
-    # compare two volume-feasible states: the sphere, and the pancake scaled to its volume
-    target = objective.target_volume
-    flat = ShellEnergy(pancake, config.material)(pancake, gradient=False).volume
-    pancake[1:] *= np.cbrt(target / flat)
-    objective(free.free(sphere), np.empty(0))
-    assert not objective.crossed()
-    assert objective.uncrossed_x is not None
-    kept = objective.uncrossed_x.copy()
-    value = objective(free.free(pancake), np.empty(0))
-    assert self_contact.n_pairs > 0 and self_contact.min_gap < -config.material.thickness
-    assert objective.crossed() and value > objective.uncrossed
-    np.testing.assert_array_equal(objective.uncrossed_x, kept)
-    objective.reset_best()  # a new penalty level forgets both ...
-    assert objective.uncrossed_x is None and objective.best_x is None
-    objective(free.free(pancake), np.empty(0))
-    # ... and a crossed first iterate becomes its best, never its restart point
-    assert objective.best == value and objective.uncrossed_x is None

@@ -106,12 +106,10 @@ def solve_with_penalty_levels(
     attempts: list[str] = []
     code = 1
     membrane_ok = contact_ok = between_ok = True
-    crossed = False
     penetration = 0.0
     inside = MEMBRANE_MARGIN  # how far inside every grid point must be (µm)
     for level in range(PENALTY_LEVELS if contact is not None else 1):
         if level:
-            before_crossing = objective.uncrossed_x if crossed else None
             objective.reset_best()
             if not membrane_ok:
                 # the penalty counts from −margin; the allowed excess is margin − inside
@@ -140,15 +138,6 @@ def solve_with_penalty_levels(
                     f"{label} self-contact: gap {self_contact.min_gap:+.3f} um (allowed "
                     f"{0.5 * delta:+.3f}); penalty x{growth:.3g}"
                 )
-                if before_crossing is not None:
-                    # the sheets went through each other: past the search radius the
-                    # penalty no longer sees them, so a stiffer one cannot pull them back;
-                    # go back to before the crossing and approach again with it
-                    x = before_crossing.copy()
-                    log(
-                        f"{label} self-contact: the fold crossed itself; restarting from the "
-                        "best iterate of the last level before the crossing"
-                    )
         x, code = optimise_with_restarts(outer, x, objective, settings, attempts)
         if contact is None or code not in CONVERGED:
             break
@@ -157,7 +146,6 @@ def solve_with_penalty_levels(
         contact_ok = self_contact is None or (
             self_contact.n_pairs == 0 or self_contact.min_gap >= 0.5 * self_contact.contact_distance
         )
-        crossed = objective.crossed()
         between_ok = True
         if membrane_ok and membrane_check is not None:
             penetration = membrane_check(objective.at_volume(free.full(x)))

@@ -131,10 +131,6 @@ class PenalisedObjective:
     best, best_x : float, (n,) float or None
         Lowest value among volume-feasible iterates (|ΔV|/V ≤ :data:`FEASIBLE_VOLUME_ERROR`)
         and its free vector, since the last :meth:`reset_best`.
-    uncrossed, uncrossed_x : float, (n,) float or None
-        The same among iterates where no self-contact pair has crossed (every gap above
-        minus the contact distance): where the next penalty level restarts when the fold
-        went through itself (:mod:`spharm_mech.mechanics.finishing`).
     f_trace : list of float
         Values since the last :meth:`reset_best` (the stall test of the restarts).
     x : (n,) float
@@ -183,12 +179,9 @@ class PenalisedObjective:
         self.t0 = time.perf_counter()
 
     def reset_best(self) -> None:
-        """Forget the best feasible (and un-crossed) iterate and the value trace (a new
-        penalty level: values of different weights do not compare)."""
+        """Forget the best feasible iterate and the value trace (a new penalty level)."""
         self.best = np.inf
         self.best_x: NDArray[np.float64] | None = None
-        self.uncrossed = np.inf
-        self.uncrossed_x: NDArray[np.float64] | None = None
         self.f_trace: list[float] = []
 
     def __call__(self, y: NDArray[np.float64], grad: NDArray[np.float64]) -> float:
@@ -216,21 +209,9 @@ class PenalisedObjective:
         err = abs(terms.volume - self.target_volume) / self.target_volume
         if err <= FEASIBLE_VOLUME_ERROR and total < self.best:
             self.best, self.best_x = total, x.copy()
-        if err <= FEASIBLE_VOLUME_ERROR and total < self.uncrossed and not self.crossed():
-            self.uncrossed, self.uncrossed_x = total, x.copy()
         self.f_trace.append(total)
         self._progress(terms, err)
         return total
-
-    def crossed(self) -> bool:
-        """Whether facing sheets of the last evaluation lie deeper than the contact distance
-        on the wrong side of each other (:attr:`SelfContact.min_gap`): sheets that went
-        through each other leave each other's search radius, so a stiffer penalty cannot
-        pull them back, and the next penalty level restarts from before the crossing."""
-        self_contact = self.contact.self_contact if self.contact is not None else None
-        if self_contact is None or self_contact.n_pairs == 0:
-            return False
-        return self_contact.min_gap < -self_contact.contact_distance
 
     def _progress(self, terms, err: float) -> None:
         """A progress line every ``settings.progress_interval`` seconds."""
