@@ -489,9 +489,8 @@ class SelfContact:
         s_ji = -np.sum(rel * normal[i], axis=1)  # j in front of i
         # the closest approach of facing sheets (normals > 120° apart): a strongly tilted
         # pair (the walls at a fold's bottom) can show a negative tangent-plane gap without
-        # any crossing, and its kernel weight is small; the penalty levels and the crossing
-        # test read this value (synthetic egg L = 8, γ = 100: an all-pairs minimum of
-        # −5.2 µm on a shell the exact test found not self-intersecting)
+        # any crossing, and its kernel weight is small; the penalty levels read this value
+        # (mechanics.finishing) and the step's report shows it
         facing = np.sum(normal[i] * normal[j], axis=1) < -0.5
         if facing.any():
             self.min_gap = float(min(s_ij[facing].min(), s_ji[facing].min()))
