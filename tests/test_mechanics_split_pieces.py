@@ -51,7 +51,12 @@ def test_a_problem_is_the_step_fields_a_simulation_solves_with():
     # the energy of a step is the one simulate builds
     target = problem.bending_target_at(20.0)
     built = step_energy(
-        inputs.fields, inputs.reference.coeffs, config.material, inputs.grid, target
+        inputs.fields,
+        inputs.reference.coeffs,
+        config.material,
+        inputs.grid,
+        target,
+        mirror=config.mirror,
     )
     coeffs = inputs.reference.coeffs * 1.01
     assert problem.energy(1)(coeffs, gradient=False).total == built(coeffs, gradient=False).total

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from spharm_mech.mechanics._shell_kernel import add_volume_gradient, shell_terms, volume_sum
 from spharm_mech.mechanics.material import Material
 from spharm_mech.sh.transform import SHGrid
+from spharm_mech.surface.align import MIRROR_COORDINATE_PARITY
 from spharm_mech.surface.geometry import surface_geometry
 
 DERIVS = ("value", "theta", "phi", "theta2", "thetaphi", "phi2")
@@ -107,6 +108,13 @@ class ShellEnergy:
         Quadrature grid (default: the shape's default grid).
     include_strain, include_bending : bool
         Switch the terms (e.g. bending only for the vesicle check).
+    mirror : bool
+        The shell is mirror-symmetric across the sagittal plane (canonical frame; the
+        reference and every node field must be): the energy is evaluated on the half grid
+        φ ∈ [0, π] with doubled weights off the plane and the mirror syntheses of
+        :class:`~spharm_mech.sh.transform.SHGrid`, about half the cost of the full grid
+        for the same numbers (docs/architecture.md, "Solver"). A call reads only the
+        symmetric part of its coefficients; the gradient is zero at the others.
     """
 
     def __init__(
@@ -121,6 +129,7 @@ class ShellEnergy:
         grid: SHGrid | None = None,
         include_strain: bool = True,
         include_bending: bool = True,
+        mirror: bool = False,
     ) -> None:
         from spharm_mech.conventions import lmax_from_count
         from spharm_mech.surface.shape import default_grid
@@ -160,7 +169,10 @@ class ShellEnergy:
         self._kb = material.bending_modulus * self.bending_scale
         self._pw = np.ascontiguousarray(self.grid.parameter_weights)
         self._kw = self._kb * self._pw  # k_b times the dθ dφ weights
-        self._node_fields = (
+        self.mirror = bool(mirror) and self.grid.n_phi % 2 == 0
+        if mirror:
+            _check_mirror_symmetric(self)
+        node_fields = (
             *self._inv0,
             self._inv_det0,
             self._strain_weights,
@@ -168,6 +180,17 @@ class ShellEnergy:
             self.preferred_curvature,
             self.curvature_spread,
         )
+        if self.mirror:
+            # the half grid: weighted fields (strain, bending, dθdφ) count mirror images twice
+            count = self.grid.half_multiplicity
+            half = count.size
+            weighted = {4, 5}
+            node_fields = tuple(
+                np.ascontiguousarray(f[:, :half] * (count if i in weighted else 1.0))
+                for i, f in enumerate(node_fields)
+            )
+            self._pw = np.ascontiguousarray(self._pw[:, :half] * count)
+        self._node_fields = node_fields
 
     # -- energy -------------------------------------------------------------------------------
     def __call__(
@@ -190,15 +213,16 @@ class ShellEnergy:
         -------
         EnergyTerms
         """
-        d = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
+        d = self._synthesize(coeffs)  # (6, 3, nθ, nφ) (half the φ nodes when mirror)
         strain, bending, grads, _ = self._grid_terms(d, gradient)
+        contact = self._on_grid(contact)
         penalty, contact_grads = contact(d, gradient) if contact is not None else (0.0, None)
         grad = None
         if gradient and contact_grads is None:
-            grad = self.grid.synthesize_adjoint_stack(grads[1:], DERIVS[1:])
+            grad = self._adjoint(grads[1:], DERIVS[1:])
         elif gradient:
             grads[:3] += contact_grads
-            grad = self.grid.synthesize_adjoint_stack(grads, DERIVS)
+            grad = self._adjoint(grads, DERIVS)
         # the enclosed volume comes almost free here; the optimiser uses it to track feasibility
         enclosed = volume_sum(d, np.zeros(3), self._pw) * self.orientation / 3.0
         return EnergyTerms(strain + bending, strain, bending, grad, enclosed, penalty)
@@ -225,7 +249,7 @@ class ShellEnergy:
         lam : float
             The scale factor λ (the caller rebuilds ``y`` from ``z`` with it).
         """
-        dz = self.grid.synthesize_stack(coeffs, DERIVS)  # (6, 3, nθ, nφ)
+        dz = self._synthesize(coeffs)  # (6, 3, nθ, nφ) (half the φ nodes when mirror)
         centre = np.asarray(coeffs[0], dtype=float)  # c₀₀ (y_00 = 1)
         third = self.orientation / 3.0
         vol_z = volume_sum(dz, centre, self._pw) * third
@@ -236,6 +260,7 @@ class ShellEnergy:
         # the kernel reads y's derivatives as lam × z's: no scaled copy of the grid fields
         strain, bending, grads, inner = self._grid_terms(dz, gradient, scale=lam)
         penalty, contact_grads = 0.0, None
+        contact = self._on_grid(contact)
         if contact is not None:
             # contact reads the value and first derivatives only: build just those of y
             dy = dz[:3] * lam
@@ -252,9 +277,46 @@ class ShellEnergy:
             # ⟨∂E/∂y, z − c⟩ = inner / λ
             coef = -inner * lam / (3.0 * target_volume)
             add_volume_gradient(dz, centre, lam, self._pw * (coef * third), grads)
-            grad = self.grid.synthesize_adjoint_stack(grads, DERIVS)
+            grad = self._adjoint(grads, DERIVS)
         terms = EnergyTerms(strain + bending, strain, bending, grad, target_volume, penalty)
         return terms, lam
+
+    # -- full or mirror half grid ----------------------------------------------------------
+    def _synthesize(self, coeffs: NDArray[np.float64]) -> NDArray[np.float64]:
+        if self.mirror:
+            return self.grid.synthesize_stack_mirror(coeffs, DERIVS, MIRROR_COORDINATE_PARITY)
+        return self.grid.synthesize_stack(coeffs, DERIVS)
+
+    def _adjoint(self, grads: NDArray[np.float64], names: tuple[str, ...]) -> NDArray:
+        if self.mirror:
+            return self.grid.synthesize_adjoint_stack_mirror(grads, names, MIRROR_COORDINATE_PARITY)
+        return self.grid.synthesize_adjoint_stack(grads, names)
+
+    def _on_grid(self, contact: ContactTerm | None) -> ContactTerm | None:
+        """``contact`` as a term on the energy's own nodes.
+
+        Contact terms see the whole grid (a closing fold meets its own mirror image across
+        the midline): on the half grid the stack is mirrored out to the full grid and the
+        term's gradient folded back, each image onto its node.
+        """
+        if contact is None or not self.mirror:
+            return contact
+        n_phi = self.grid.n_phi
+
+        def on_half(d: NDArray, gradient: bool):
+            # S, S_θ, S_φ (all a contact term reads): an image is ± the node's value
+            half = d.shape[3]
+            full = np.empty((3, *d.shape[1:3], n_phi))
+            full[..., :half] = d[:3]
+            full[..., half:] = _MIRROR_SIGNS * d[:3, ..., n_phi // 2 - 1 : 0 : -1]
+            value, grads = contact(full, gradient)
+            if grads is None:
+                return value, None
+            folded = grads[..., :half].copy()
+            folded[..., 1 : n_phi // 2] += _MIRROR_SIGNS * grads[..., n_phi - 1 : n_phi // 2 : -1]
+            return value, folded
+
+        return on_half
 
     def _grid_terms(self, d: NDArray, gradient: bool, *, scale: float = 1.0):
         """Strain and bending energy from the grid derivatives, and their grid gradients.
@@ -287,6 +349,31 @@ class ShellEnergy:
             gradient=gradient,
             scale=scale,
         )
+
+
+#: (S, S_θ, S_φ) × (x, y, z): +1 where the mirror image of a node carries the node's value,
+#: −1 where its negative (y is odd; a φ derivative flips the parity), shaped for (3, 3, nθ, ·).
+_MIRROR_SIGNS = np.array(
+    [
+        [1.0 if even == (phi_order == 0) else -1.0 for even in MIRROR_COORDINATE_PARITY]
+        for phi_order in (0, 0, 1)
+    ]
+)[:, :, None, None]
+
+
+def _check_mirror_symmetric(energy: ShellEnergy) -> None:
+    """Refuse a mirror energy whose reference or node fields are not mirror-symmetric."""
+    from spharm_mech.surface.align import mirror_mask
+
+    coeffs = energy.reference_coeffs
+    odd = np.where(mirror_mask(energy.lmax), 0.0, coeffs)
+    if np.abs(odd).max() > 1e-9 * np.abs(coeffs).max():
+        raise ValueError("mirror energy: the reference shape is not mirror-symmetric")
+    image = (-np.arange(energy.grid.n_phi)) % energy.grid.n_phi
+    for name in ("preferred_curvature", "bending_scale", "stretch_scale", "curvature_spread"):
+        field = getattr(energy, name)
+        if np.abs(field - field[:, image]).max() > 1e-9 * max(np.abs(field).max(), 1e-300):
+            raise ValueError(f"mirror energy: {name} is not mirror-symmetric on the grid")
 
 
 def dot3(a: NDArray, b: NDArray) -> NDArray:

@@ -157,7 +157,9 @@ class MechanicsProblem(StepFields):
 
     def energy_with(self, target: tuple[NDArray[np.float64], NDArray[np.float64]]) -> ShellEnergy:
         """The shell energy with bending target ``(c0, spread)``, each ``(nθ, nφ)``."""
-        return step_energy(self, self.reference.coeffs, self.material, self.grid, target)
+        return step_energy(
+            self, self.reference.coeffs, self.material, self.grid, target, mirror=self.mirror
+        )
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the arrays and the grid definition to ``path`` (``.npz``, atomically)."""

@@ -101,7 +101,9 @@ class QuadratureCheck:
             f = self.fields
             target = step_bending_target(f, report.gamma, config.curvature_mode)
             coeffs = self.fine_probe.reference_coeffs
-            fine_energy = step_energy(f, coeffs, config.material, self.fine_grid, target)
+            fine_energy = step_energy(
+                f, coeffs, config.material, self.fine_grid, target, mirror=config.mirror
+            )
             check = fine_energy(report.coeffs, gradient=False).total
             total = report.energy["total"]
             rel = abs(check - total) / max(abs(total), 1e-300)

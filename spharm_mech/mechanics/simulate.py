@@ -173,7 +173,9 @@ def simulate(
 
     def run_step(gamma: float, start: NDArray[np.float64], bisection: bool) -> StepReport:
         target = step_bending_target(fields, gamma, config.curvature_mode)
-        energy = step_energy(fields, ref_coeffs, config.material, grid, target)
+        energy = step_energy(
+            fields, ref_coeffs, config.material, grid, target, mirror=config.mirror
+        )
         result = minimise(
             energy,
             free,

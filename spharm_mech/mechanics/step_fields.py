@@ -279,6 +279,8 @@ def step_energy(
     material: Material,
     grid: SHGrid,
     target: tuple[NDArray[np.float64], NDArray[np.float64]],
+    *,
+    mirror: bool = False,
 ) -> ShellEnergy:
     """The shell energy a step minimises: ``fields``' stiffness scales and the bending
     target ``(c0, spread)`` (each (nθ, nφ), :func:`step_bending_target`), on ``grid``.
@@ -293,6 +295,9 @@ def step_energy(
     grid : SHGrid
     target : ((nθ, nφ) float, (nθ, nφ) float)
         C0 (1/µm) and the curvature spread t (1/µm²).
+    mirror : bool
+        The shell is mirror-symmetric (the config's ``mirror``): evaluate on the half grid
+        (:class:`~spharm_mech.mechanics.energy.ShellEnergy`'s ``mirror``).
     """
     c0, spread = target
     return ShellEnergy(
@@ -303,6 +308,7 @@ def step_energy(
         stretch_scale=fields.stretch_scale,
         curvature_spread=spread,
         grid=grid,
+        mirror=mirror,
     )
 
 

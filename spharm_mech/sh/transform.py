@@ -360,6 +360,128 @@ class SHGrid:
             total += self._legendre_table_t(t) @ part  # one Legendre product per θ order
         return self._merge(total[:, :, :n_f], total[:, :, n_f:])
 
+    # -- mirror-symmetric series (φ → −φ) ------------------------------------------------------
+    @cached_property
+    def half_multiplicity(self) -> NDArray[np.float64]:
+        """(nφ/2 + 1,) float: how many nodes each column of φ ∈ [0, π] stands for under the
+        mirror φ → −φ (1 on the mirror plane φ = 0, π; 2 elsewhere)."""
+        if self.n_phi % 2:
+            raise ValueError(f"a mirror half grid needs an even n_phi, got {self.n_phi}")
+        count = np.full(self.n_phi // 2 + 1, 2.0)
+        count[[0, -1]] = 1.0
+        return count
+
+    def _mirror_plan(self, derivatives: tuple[str, ...], field_even: tuple[bool, ...]):
+        pairs_key = ("mirror", derivatives, field_even)
+        if pairs_key not in self._cache:
+            orders, slot, phi_order = _spectrum.slots(tuple(DERIVATIVES[d] for d in derivatives))
+            pairs = _spectrum.mirror_pairs(tuple(DERIVATIVES[d] for d in derivatives), field_even)
+            self._cache[pairs_key] = (orders, slot, phi_order, pairs, np.array(field_even))
+        return self._cache[pairs_key]
+
+    def _mirror_layout(self, field_even: tuple[bool, ...]) -> tuple[NDArray, NDArray]:
+        """Flat positions ``(source in (ncoef, F), destination in (K, L, F))`` of the
+        coefficients a mirror-symmetric series keeps: cos for even fields, sin for odd."""
+        key = ("mirror_layout", field_even)
+        if key not in self._cache:
+            degree, absk, is_cos = self._index
+            n_f = len(field_even)
+            rows = [np.flatnonzero(is_cos == even) for even in field_even]
+            source = np.concatenate([r * n_f + f for f, r in enumerate(rows)])
+            dest = np.concatenate(
+                [(absk[r] * (self.lmax + 1) + degree[r]) * n_f + f for f, r in enumerate(rows)]
+            )
+            self._cache[key] = (source, dest)
+        return self._cache[key]
+
+    def synthesize_stack_mirror(
+        self,
+        coeffs: NDArray[np.float64],
+        derivatives: tuple[str, ...],
+        field_even: tuple[bool, ...],
+    ) -> NDArray[np.float64]:
+        """:meth:`synthesize_stack` of a mirror-symmetric series on the half grid φ ∈ [0, π].
+
+        Each field ``f`` is even (``field_even[f]``: only its K ≥ 0, cos, coefficients are
+        read) or odd (only K < 0, sin) under φ → −φ; the other half of the grid is the
+        mirror image. Even and odd outputs are paired into one FFT each (see
+        :mod:`spharm_mech.sh._spectrum`), so this costs about half a full synthesis.
+
+        Parameters
+        ----------
+        coeffs : (ncoef, F) float
+        derivatives : tuple of str
+        field_even : tuple of F bool
+
+        Returns
+        -------
+        (D, F, nθ, nφ/2 + 1) float
+            Equal to ``synthesize_stack(coeffs)[..., : nφ/2 + 1]`` for such a series.
+        """
+        flat, _ = self._as_2d(coeffs)
+        n_f = flat.shape[1]
+        if len(field_even) != n_f:
+            raise ValueError(f"field_even has {len(field_even)} entries for {n_f} fields")
+        source, dest = self._mirror_layout(tuple(field_even))
+        parts = np.zeros((self.lmax + 1, self.lmax + 1, n_f))  # (K, L, F): the kept part
+        parts.reshape(-1)[dest] = flat.reshape(-1)[source]
+        orders, slot, phi_order, pairs, even = self._mirror_plan(derivatives, tuple(field_even))
+        sums = np.empty((len(orders), self.lmax + 1, self.n_theta, n_f))
+        for i, t in enumerate(orders):
+            np.matmul(self._legendre_table(t), parts, out=sums[i])
+        n = self.n_phi
+        spectrum = np.empty((pairs.shape[0], self.n_theta, n // 2 + 1), complex)
+        _spectrum.fill_mirror_spectrum(
+            sums, pairs, slot, phi_order, even, self._spectrum_scale, spectrum
+        )
+        h = scipy.fft.irfft(spectrum, n=n, axis=-1, overwrite_x=True)
+        out = np.empty((len(derivatives), n_f, self.n_theta, n // 2 + 1))
+        _spectrum.split_mirror_pairs(h, pairs, out.reshape(-1, self.n_theta, n // 2 + 1))
+        return out
+
+    def synthesize_adjoint_stack_mirror(
+        self,
+        grid_values: NDArray[np.float64],
+        derivatives: tuple[str, ...],
+        field_even: tuple[bool, ...],
+    ) -> NDArray[np.float64]:
+        """Transpose of :meth:`synthesize_stack_mirror`: the gradient with respect to the
+        mirror-symmetric coefficients of ``Σ_half g · (D f)``.
+
+        Parameters
+        ----------
+        grid_values : (D, F, nθ, nφ/2 + 1) float
+            Gradients on the half grid, each node off the mirror plane counted for itself
+            and its mirror image (weights × :attr:`half_multiplicity`); odd outputs on the
+            plane are ignored (they are zero there).
+        derivatives : tuple of str
+        field_even : tuple of F bool
+
+        Returns
+        -------
+        (ncoef, F) float
+            Zero at the coefficients the symmetry excludes.
+        """
+        n_d, n_f = grid_values.shape[:2]
+        orders, slot, phi_order, pairs, even = self._mirror_plan(derivatives, tuple(field_even))
+        n = self.n_phi
+        sequence = np.empty((pairs.shape[0], self.n_theta, n))
+        _spectrum.join_mirror_pairs(
+            np.ascontiguousarray(grid_values).reshape(n_d * n_f, self.n_theta, -1),
+            pairs,
+            sequence,
+        )
+        spectrum = scipy.fft.rfft(sequence, axis=-1, overwrite_x=True)
+        by_order = np.zeros((len(orders), self.lmax + 1, self.n_theta, n_f))
+        _spectrum.gather_mirror_spectrum(spectrum, pairs, slot, phi_order, even, by_order)
+        total = self._legendre_table_t(orders[0]) @ by_order[0]
+        for t, part in zip(orders[1:], by_order[1:], strict=True):
+            total += self._legendre_table_t(t) @ part
+        source, dest = self._mirror_layout(tuple(field_even))
+        out = np.zeros((n_coefficients(self.lmax), n_f))
+        out.reshape(-1)[source] = total.reshape(-1)[dest]
+        return out
+
 
 def _orders(n_orders: int) -> NDArray[np.float64]:
     return np.arange(n_orders, dtype=float)[:, None, None]

@@ -202,6 +202,11 @@ def _reparameterise_to_diagonal(shape: SHShape, return_rotation: bool = False):
 
 
 # -- symmetry ---------------------------------------------------------------------------------
+#: Parity of the canonical coordinates (x, y, z) under the sagittal mirror y → −y
+#: (φ → −φ): True where even (a cos series, K ≥ 0).
+MIRROR_COORDINATE_PARITY = (True, False, True)
+
+
 def mirror_mask(lmax: int, n_fields: int = 0) -> NDArray[np.bool_]:
     """Coefficients kept under mirror symmetry across the sagittal plane y = 0.
 
@@ -216,7 +221,7 @@ def mirror_mask(lmax: int, n_fields: int = 0) -> NDArray[np.bool_]:
     """
     _, order = degree_order(lmax)
     even = order >= 0
-    columns = [even, ~even, even] + [even] * n_fields
+    columns = [even if p else ~even for p in MIRROR_COORDINATE_PARITY] + [even] * n_fields
     return np.column_stack(columns)
 
 
