@@ -30,7 +30,7 @@ def _exact_ellipsoid_distance(p: np.ndarray, axes: np.ndarray) -> np.ndarray:
         def on_surface(t, q=q):
             return np.sum((axes * q / (axes**2 + t)) ** 2) - 1.0
 
-        t = brentq(on_surface, -axes.min() ** 2 + 1e-9, 1e6, xtol=1e-14, rtol=1e-15)
+        t = brentq(on_surface, -(axes.min() ** 2) + 1e-9, 1e6, xtol=1e-14, rtol=1e-15)
         foot = axes**2 * q / (axes**2 + t)
         out[k] = np.sign(t) * np.linalg.norm(q - foot)
     return out
@@ -208,6 +208,7 @@ def test_two_patches_pushed_together_rest_at_the_contact_distance_without_crossi
     contact = SelfContact(
         reference[0], weights, +1, contact_distance=delta, radius=3.0, exclusion=9.0
     )
+
     def height_force(z: float) -> float:
         """dE/dz of E = P + load z (the upper patch's points are the last n columns)."""
         _, grads = contact(both(z), True)
@@ -365,7 +366,10 @@ def test_facing_pairs_equal_a_brute_force_search():
     reference = rng.uniform(0.0, 200.0, size=(n, 3))
     radius, exclusion = 4.0, 40.0
     queries = np.flatnonzero(rng.random(n) < 0.5)
-    found = {tuple(p) for p in facing_pairs(points, normal, reference, queries, radius, exclusion)}
+    pairs = facing_pairs(points, normal, reference, queries, radius, exclusion)
+    found = {tuple(p) for p in pairs}
+    assert len(found) == len(pairs)  # each pair once
+    assert np.all(np.diff(pairs[:, 0] * n + pairs[:, 1]) > 0)  # in lexicographic order
     d2 = np.sum((points[:, None] - points[None]) ** 2, axis=-1)
     s2 = np.sum((normal[:, None] + normal[None]) ** 2, axis=-1)
     e2 = np.sum((reference[:, None] - reference[None]) ** 2, axis=-1)

@@ -14,6 +14,7 @@ from spharm_mech.mechanics.constraints import VitellineMembrane
 from spharm_mech.mechanics.contact import ContactPenalty, SelfContact
 from spharm_mech.mechanics.energy import DERIVS, ShellEnergy
 from spharm_mech.mechanics.material import Material
+from spharm_mech.mechanics.objective import membrane_weights
 from spharm_mech.mechanics.step_fields import mirror_grid_values
 from spharm_mech.sh.transform import DERIVATIVES, SHGrid
 from spharm_mech.surface.align import MIRROR_COORDINATE_PARITY, mirror_mask
@@ -130,8 +131,11 @@ def test_mirror_energy_equals_the_full_energy_and_gradient():
     assert lam_b == pytest.approx(lam_a, rel=1e-14)
 
 
-def test_mirror_energy_with_contact_equals_the_full_energy():
-    """Membrane and self-contact see the whole shell (a fold meets its mirror image)."""
+@pytest.mark.parametrize("half_grid_penalty", [False, True])
+def test_mirror_energy_with_contact_equals_the_full_energy(half_grid_penalty):
+    """Membrane and self-contact see the whole shell (a fold meets its mirror image), both
+    through the energy's generic mirroring of a full-grid term and through a penalty built
+    for the half grid (``mirror=True``: the membrane queried on the half grid only)."""
     reference, full, half = _energies()
     keep = mirror_mask(8)
     grid = full.grid
@@ -147,30 +151,47 @@ def test_mirror_energy_with_contact_equals_the_full_energy():
         exclusion=12.0,
     )
     contact.weight = 1.0
-    penalty = ContactPenalty(
-        VitellineMembrane(SHShape(reference), 1.0, level=4, spacing=2.0).distance,
-        ref_pos,
-        grid.solid_angle_weights,
-        full.reference.area,
-        0.1,
-        self_contact=contact,
-    )
-    penalty.membrane_weight = 1e3
+    membrane = VitellineMembrane(SHShape(reference), 1.0, level=4, spacing=2.0).distance
+
+    def penalty(mirror: bool) -> ContactPenalty:
+        # the membrane queried on half the grid (doubled weights) in both: the tabulated
+        # distance is not exactly mirror-symmetric (its nodes need not be), so a full-grid
+        # query would differ at the table's ~1e-5 µm accuracy
+        weights = membrane_weights(grid, half_grid_penalty)
+        term = ContactPenalty(
+            membrane, ref_pos, weights, full.reference.area, 0.1, contact, mirror=mirror
+        )
+        term.membrane_weight = 1e3
+        return term
+
+    on_full, on_half = penalty(False), penalty(half_grid_penalty)
     bulged = squashed.copy()
     bulged[3, 0] *= 1.06  # and the a-p poles through the membrane
-    a = full(bulged, contact=penalty)
+    a = full(bulged, contact=on_full)
     pairs = contact.n_pairs
-    assert penalty.max_distance > 0.5  # through the membrane as well
-    b = half(bulged, contact=penalty)
+    assert on_full.max_distance > 0.5  # through the membrane as well
+    b = half(bulged, contact=on_half)
     assert a.penalty > 0 and pairs > 100 and contact.n_pairs == pairs
     _assert_same(a, b, keep, rel=1e-11)
     target = full(reference, gradient=False).volume
     (a, _), (b, _) = (
-        full.at_volume(bulged, target, contact=penalty),
-        half.at_volume(bulged, target, contact=penalty),
+        full.at_volume(bulged, target, contact=on_full),
+        half.at_volume(bulged, target, contact=on_half),
     )
     assert a.penalty > 0
     _assert_same(a, b, keep, rel=1e-11)
+
+
+def test_a_half_grid_penalty_refuses_a_grid_it_was_not_built_for():
+    _, full, _ = _energies()
+    grid = full.grid
+    ref_pos = grid.synthesize_stack(full.reference_coeffs, ("value",))[0]
+    with pytest.raises(ValueError, match="must vanish beyond phi = pi"):
+        ContactPenalty(None, ref_pos, grid.solid_angle_weights, 1.0, 0.1, mirror=True)
+    term = ContactPenalty(None, ref_pos, grid.solid_angle_weights, 1.0, 0.1)
+    half_stack = np.zeros((3, 3, grid.n_theta, grid.n_phi // 2 + 1))
+    with pytest.raises(ValueError, match="got 49"):
+        term(half_stack, True)
 
 
 def test_a_mirror_energy_refuses_asymmetric_inputs():

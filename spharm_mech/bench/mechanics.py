@@ -68,14 +68,24 @@ def bench_mechanics(
     from spharm_mech.mechanics.material import Material
     from spharm_mech.mechanics.simulate import SimulationConfig, simulate
     from spharm_mech.mechanics.solve import SolverSettings
+    from spharm_mech.mechanics.step_fields import mirror_grid_values
+    from spharm_mech.surface.align import mirror_mask
 
     shape, activity = vfi_problem(data_dir, lmax)
-    energy = ShellEnergy(shape.coeffs, Material(), bending_scale=1.0 + 19.0 * activity)
+    # what the default solver evaluates (mirror: true): a mirror-symmetric shell, its map
+    # mirror-averaged as the simulate stage does, on half the φ grid; the same shell on the
+    # full grid in the same process for the ratio
+    scales = {"bending_scale": 1.0 + 19.0 * mirror_grid_values(activity)}
+    energy = ShellEnergy(shape.coeffs, Material(), mirror=True, **scales)
+    full_grid = ShellEnergy(shape.coeffs, Material(), **scales)
     rng = np.random.default_rng(0)
-    perturbed = shape.coeffs + rng.normal(scale=0.05, size=shape.coeffs.shape)
+    noise = rng.normal(scale=0.05, size=shape.coeffs.shape)
+    perturbed = np.where(mirror_mask(lmax), shape.coeffs + noise, 0.0)
     per_eval = median_time(lambda: energy(perturbed), repeats=21)
+    per_eval_full = median_time(lambda: full_grid(perturbed), repeats=21)
     target = energy(shape.coeffs, gradient=False).volume
     per_eval_volume = median_time(lambda: energy.at_volume(perturbed, target), repeats=21)
+    per_eval_volume_full = median_time(lambda: full_grid.at_volume(perturbed, target), repeats=21)
     lo, hi = ORIGINAL_OBJECTIVE_S
     vlo, vhi = (
         a + b for a, b in zip(ORIGINAL_OBJECTIVE_S, ORIGINAL_VOLUME_CONSTRAINT_S, strict=True)
@@ -85,6 +95,9 @@ def bench_mechanics(
         "grid": [energy.grid.n_theta, energy.grid.n_phi],
         "energy_gradient_s": per_eval,
         "energy_gradient_at_volume_s": per_eval_volume,
+        "energy_gradient_full_grid_s": per_eval_full,
+        "energy_gradient_at_volume_full_grid_s": per_eval_volume_full,
+        "half_grid_ratio": per_eval_volume / per_eval_volume_full,
         "original_objective_s": list(ORIGINAL_OBJECTIVE_S),
         "original_objective_volume_s": [vlo, vhi],
         # ratios to the original's fastest build (the conservative figure) and slowest
@@ -103,6 +116,11 @@ def bench_mechanics(
         f"at exact volume (what the solver calls) {per_eval_volume * 1e3:.2f} ms vs "
         f"{vlo * 1e3:.0f}-{vhi * 1e3:.0f} ms with the original's volume constraint -> "
         f"{v_lo:.1f}-{v_hi:.1f}x"
+    )
+    print_line(
+        f"  (a mirror-symmetric shell on half the phi grid, as the default solver calls it; "
+        f"the same shell on the full grid: {per_eval_full * 1e3:.2f} ms, at exact volume "
+        f"{per_eval_volume_full * 1e3:.2f} ms -> half grid {out['half_grid_ratio']:.2f}x)"
     )
     if not full_run:
         return out
@@ -220,7 +238,7 @@ def bench_contact(shape, activity, *, print_line: Callable[[str], None] = print)
         return out
     reference = symmetrize(shape)
     state = reports[-1].coeffs
-    energy = ShellEnergy(reference.coeffs, config.material)
+    energy = ShellEnergy(reference.coeffs, config.material, mirror=True)  # as the solver's
     grid = energy.grid
     membrane = VitellineMembrane(reference, config.membrane_gap, level=config.membrane_level)
     positions = grid.synthesize_stack(reference.coeffs, ("value",))[0]
@@ -236,6 +254,7 @@ def bench_contact(shape, activity, *, print_line: Callable[[str], None] = print)
             energy.reference.area,
             2.0 * MEMBRANE_MARGIN,
             self_contact=make_self_contact(energy, config) if with_self else None,
+            mirror=True,
         )
         penalty.membrane_weight = 1.0
         timings[f"{name}_s"] = median_time(

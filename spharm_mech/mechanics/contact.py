@@ -38,8 +38,9 @@ from numpy.typing import NDArray
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from spharm_mech.mechanics._pairs import any_moved, facing_pairs, moved_beyond
+from spharm_mech.mechanics._pairs import any_moved, facing_pairs, moved_beyond, sample_frames
 from spharm_mech.mechanics._spline import tricubic
+from spharm_mech.mechanics.energy import mirror_expand, mirror_fold
 from spharm_mech.surface.geometry import local_geometry, parameterisation_orientation
 
 #: Nodes by which the tabulated band extends beyond the valid range on each side.
@@ -309,6 +310,11 @@ class ContactPenalty:
     margin : float
         Penetration is counted from ``−margin`` (µm).
     self_contact : SelfContact, optional
+    mirror : bool
+        ``weights`` are the mirror half grid's (zero beyond φ = π): the term then also
+        accepts the half-grid stack a mirror :class:`~spharm_mech.mechanics.energy.ShellEnergy`
+        passes (its ``mirror`` attribute tells the energy so), queries the membrane there
+        directly and mirrors the stack out to the full grid for the self-contact only.
     """
 
     def __init__(
@@ -319,10 +325,18 @@ class ContactPenalty:
         reference_area: float,
         margin: float,
         self_contact: SelfContact | None = None,  # noqa: F821 (defined below)
+        *,
+        mirror: bool = False,
     ) -> None:
         self.membrane = membrane
         self.reference_positions = reference_positions
         self.weights = weights
+        self.mirror = bool(mirror)
+        self.n_phi = weights.shape[1]
+        half = self.n_phi // 2 + 1
+        if self.mirror and (self.n_phi % 2 or np.any(weights[:, half:])):
+            raise ValueError("mirror contact weights must vanish beyond phi = pi")
+        self._half = (reference_positions[..., :half].copy(), weights[:, :half].copy())
         self.reference_area = float(reference_area)
         self.margin = float(margin)
         self.self_contact = self_contact
@@ -332,29 +346,37 @@ class ContactPenalty:
         self.max_distance = -np.inf
 
     def __call__(self, d: NDArray[np.float64], gradient: bool) -> tuple[float, NDArray | None]:
+        """Penalty and its grid gradients ∂P/∂(S, S_θ, S_φ) (3, 3, nθ, ·) or None, on the
+        full grid or (``mirror``) on the half grid ``d`` comes on."""
+        half_grid = d.shape[-1] != self.n_phi
+        if half_grid and not (self.mirror and d.shape[-1] == self.n_phi // 2 + 1):
+            raise ValueError(f"contact term on a {self.n_phi}-column grid got {d.shape[-1]}")
+        reference, weights = self._half if half_grid else (self.reference_positions, self.weights)
         pos = d[0]
         value = 0.0
         grads = None
         self.max_distance = -np.inf
         if self.membrane is not None:
             reach = self.membrane.gap - self.margin
-            moved, count = moved_beyond(
-                pos, self.reference_positions, self.weights, reach * abs(reach)
-            )
+            moved, count = moved_beyond(pos, reference, weights, reach * abs(reach))
             if count:
                 dist, normal = self.membrane(pos[:, moved].T)
                 self.max_distance = float(dist.max())
                 excess = np.maximum(dist + self.margin, 0.0)
                 if excess.any():
-                    w = self.weights[moved] * (self.membrane_weight / self.reference_area)
+                    w = weights[moved] * (self.membrane_weight / self.reference_area)
                     value += float(np.sum(w * excess**2))
                     if gradient:
                         grads = np.zeros((3, *pos.shape))
                         grads[0][:, moved] = (2.0 * w * excess) * normal.T
         if self.self_contact is not None:
-            sc_value, sc_grads = self.self_contact(d, gradient)
+            # a fold meets its own mirror image across the midline: the whole grid
+            full = mirror_expand(d, self.n_phi) if half_grid else d
+            sc_value, sc_grads = self.self_contact(full, gradient)
             value += sc_value
             if sc_grads is not None:
+                if half_grid:
+                    sc_grads = mirror_fold(sc_grads)
                 grads = sc_grads if grads is None else grads + sc_grads
         return value, grads
 
@@ -466,11 +488,7 @@ class SelfContact:
         reach = 0.5 * (self.exclusion - self.radius)
         if not any_moved(points, self.reference, reach * reach):
             return 0.0, None  # nothing folded (no movers, see movers()): skip the normals too
-        s_t = d[1].reshape(3, -1).T[sample]
-        s_p = d[2].reshape(3, -1).T[sample]
-        a = np.cross(s_t, s_p) * self.orientation
-        a_norm = np.linalg.norm(a, axis=1)
-        normal = a / a_norm[:, None]
+        points, s_t, s_p, normal, a_norm = sample_frames(d, sample, self.orientation)
         pairs = self.pairs(points, normal)
         self.n_pairs = len(pairs)
         self.last_pairs = pairs

@@ -295,26 +295,18 @@ class ShellEnergy:
     def _on_grid(self, contact: ContactTerm | None) -> ContactTerm | None:
         """``contact`` as a term on the energy's own nodes.
 
-        Contact terms see the whole grid (a closing fold meets its own mirror image across
-        the midline): on the half grid the stack is mirrored out to the full grid and the
-        term's gradient folded back, each image onto its node.
+        On the mirror half grid a term that declares ``mirror`` (a
+        :class:`~spharm_mech.mechanics.contact.ContactPenalty` built for it) takes the half
+        stack itself; any other sees the stack mirrored out to the full grid, its gradient
+        folded back onto the half grid (each image onto its node).
         """
-        if contact is None or not self.mirror:
+        if contact is None or not self.mirror or getattr(contact, "mirror", False):
             return contact
         n_phi = self.grid.n_phi
 
         def on_half(d: NDArray, gradient: bool):
-            # S, S_θ, S_φ (all a contact term reads): an image is ± the node's value
-            half = d.shape[3]
-            full = np.empty((3, *d.shape[1:3], n_phi))
-            full[..., :half] = d[:3]
-            full[..., half:] = _MIRROR_SIGNS * d[:3, ..., n_phi // 2 - 1 : 0 : -1]
-            value, grads = contact(full, gradient)
-            if grads is None:
-                return value, None
-            folded = grads[..., :half].copy()
-            folded[..., 1 : n_phi // 2] += _MIRROR_SIGNS * grads[..., n_phi - 1 : n_phi // 2 : -1]
-            return value, folded
+            value, grads = contact(mirror_expand(d, n_phi), gradient)
+            return value, (None if grads is None else mirror_fold(grads))
 
         return on_half
 
@@ -359,6 +351,37 @@ _MIRROR_SIGNS = np.array(
         for phi_order in (0, 0, 1)
     ]
 )[:, :, None, None]
+
+
+def mirror_expand(d: NDArray[np.float64], n_phi: int) -> NDArray[np.float64]:
+    """S, S_θ, S_φ of a mirror-symmetric shell on the full grid from the half grid.
+
+    Parameters
+    ----------
+    d : (≥3, 3, nθ, nφ/2 + 1) float
+        The half-grid derivative stack (:data:`DERIVS` order; only the first three read).
+    n_phi : int
+        Columns of the full grid (even).
+
+    Returns
+    -------
+    (3, 3, nθ, nφ) float
+        The node at −φ carries ± the value at φ (:data:`_MIRROR_SIGNS`).
+    """
+    half = d.shape[3]
+    full = np.empty((3, *d.shape[1:3], n_phi))
+    full[..., :half] = d[:3]
+    full[..., half:] = _MIRROR_SIGNS * d[:3, ..., n_phi // 2 - 1 : 0 : -1]
+    return full
+
+
+def mirror_fold(grads: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Transpose of :func:`mirror_expand`: full-grid gradients (3, 3, nθ, nφ) onto the half
+    grid (3, 3, nθ, nφ/2 + 1), each image's share added to its node."""
+    n_phi = grads.shape[3]
+    folded = grads[..., : n_phi // 2 + 1].copy()
+    folded[..., 1 : n_phi // 2] += _MIRROR_SIGNS * grads[..., n_phi - 1 : n_phi // 2 : -1]
+    return folded
 
 
 def _check_mirror_symmetric(energy: ShellEnergy) -> None:

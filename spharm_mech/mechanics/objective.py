@@ -65,13 +65,15 @@ def contact_penalty(
     if membrane is None and self_contact is None:
         return None
     grid = energy.grid
+    mirror = bool(getattr(free, "mirror", False)) and grid.n_phi % 2 == 0
     return ContactPenalty(
         membrane.distance if membrane is not None else None,
         grid.synthesize_stack(energy.reference_coeffs, ("value",))[0],
-        membrane_weights(grid, getattr(free, "mirror", False)),
+        membrane_weights(grid, mirror),
         energy.reference.area,
         margin=2.0 * MEMBRANE_MARGIN,
         self_contact=self_contact,
+        mirror=mirror,
     )
 
 
