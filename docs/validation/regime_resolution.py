@@ -1,0 +1,158 @@
+"""The regime map's deciding maps at L = 20, 36 and 48: does the furrow class hold?
+
+Joins, per point and γ step, the L = 20 screening (``regime/regime_table.csv``,
+``regime/regime_curvature_table.csv``: config/regime.yaml), the L = 36 map of the 8-cell
+band and the mesoderm (``regime/L36_regime36_table.csv``,
+``regime/L36_regime36_curvature_table.csv``: config/regime_L36.yaml, the same parameter
+sets on the data's own degree) and the L = 48 re-runs of the L = 36 points near a class
+boundary (``regime/L48_convergence.csv``:
+docs/validation/regime_convergence.py on the L = 36 sweep folder). Points are matched by
+their id, a hash of the parameters that does not depend on the sample or Lmax. Writes
+``regime/resolution.csv`` (one row per point and step: depth, concave fraction, class and
+status at each L, and whether the class is the same) and prints the contrast table at
+L = 36 and the class-change counts. Usage, from the repository root::
+
+    .venv/bin/python docs/validation/regime_resolution.py
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+HERE = Path(__file__).resolve().parent / "regime"
+KEEP = [
+    "point",
+    "reading",
+    "thickness",
+    "stiffness_ratio",
+    "reference_curvature",
+    "activity",
+    "gamma",
+]
+READ = ["furrow_depth", "concave_fraction", "furrow", "status"]
+
+
+def _load(names: list[str]) -> pd.DataFrame:
+    frames = [pd.read_csv(HERE / n) for n in names if (HERE / n).is_file()]
+    table = pd.concat(frames, ignore_index=True)
+    table["furrow"] = table["furrow"].astype(str) == "True"
+    curvature = table["reference_curvature"].astype(object)
+    table["reference_curvature"] = curvature.where(curvature.notna(), "data").astype(str)
+    return table
+
+
+def _cell(row: pd.Series, lmax: int) -> str:
+    depth = row.get(f"furrow_depth_L{lmax}")
+    if pd.isna(depth):
+        return ""
+    mark = "F" if row[f"furrow_L{lmax}"] else "-"
+    bad = "" if row[f"status_L{lmax}"] == "ok" else "✗"
+    return f"{depth:.1f}/{row[f'concave_fraction_L{lmax}']:.2f} {mark}{bad}"
+
+
+def main() -> None:
+    l20 = _load(["regime_table.csv", "regime_curvature_table.csv"])
+    l36 = _load(["L36_regime36_table.csv", "L36_regime36_curvature_table.csv"])
+    l48 = _load(["L48_convergence.csv"]) if (HERE / "L48_convergence.csv").is_file() else None
+    l20 = l20[l20["activity"].isin(l36["activity"].unique())]
+    joined = l36[KEEP + READ].rename(columns={c: f"{c}_L36" for c in READ})
+    joined = joined.merge(
+        l20[["point", "gamma", *READ]].rename(columns={c: f"{c}_L20" for c in READ}),
+        on=["point", "gamma"],
+        how="left",
+    )
+    if l48 is not None:
+        l48 = l48[l48["lmax"].astype(int) == 48]
+        joined = joined.merge(
+            l48[["point", "gamma", *READ]].rename(columns={c: f"{c}_L48" for c in READ}),
+            on=["point", "gamma"],
+            how="left",
+        )
+    joined["same_class_L20_L36"] = joined["furrow_L20"] == joined["furrow_L36"]
+    if "furrow_L48" in joined:
+        has48 = joined["furrow_depth_L48"].notna()
+        joined["same_class_L36_L48"] = ""
+        joined.loc[has48, "same_class_L36_L48"] = (
+            joined.loc[has48, "furrow_L36"] == joined.loc[has48, "furrow_L48"]
+        ).astype(str)
+    joined.to_csv(HERE / "resolution.csv", index=False)
+
+    main_steps = joined[joined["gamma"].isin([2.0, 20.0, 100.0])]
+    both = main_steps[main_steps["furrow_depth_L20"].notna()]
+    change = (both["furrow_depth_L36"] - both["furrow_depth_L20"]).abs()
+    print(
+        f"L = 36: {l36['point'].nunique()} points, {len(l36)} rows, "
+        f"{int((l36['status'] == 'ok').sum())} pass every check"
+    )
+    print(
+        f"L = 20 vs 36 (gamma 2/20/100): {int((~both['same_class_L20_L36']).sum())} of "
+        f"{len(both)} steps change class; |depth change| median {change.median():.2f} um, "
+        f"quartiles {change.quantile(0.25):.2f} / {change.quantile(0.75):.2f}, "
+        f"max {change.max():.1f}"
+    )
+    if "furrow_L48" in joined:
+        with48 = main_steps[main_steps["furrow_depth_L48"].notna()]
+        flips = with48[with48["same_class_L36_L48"] == "False"]
+        print(
+            f"L = 36 vs 48: {with48['point'].nunique()} points, {len(flips)} of "
+            f"{len(with48)} steps change class"
+        )
+    print()
+    print(
+        "| reading | h (µm) | λ | C_ref | band8 γ=20 | band8 γ=100 | meso γ=20 | meso γ=100 "
+        "| contrast |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    keys = ["reading", "thickness", "stiffness_ratio", "reference_curvature"]
+    for key, group in l36.groupby(keys, sort=True):
+
+        def step(activity: str, gamma: float, group=group):
+            rows = group[(group["activity"] == activity) & (group["gamma"] == gamma)]
+            return rows.iloc[0] if len(rows) else None
+
+        def show(row) -> str:
+            if row is None:
+                return "—"
+            bad = "" if row["status"] == "ok" else " ✗"
+            return f"{row['furrow_depth']:.1f} {'**F**' if row['furrow'] else '–'}{bad}"
+
+        b20, b100, m20, m100 = (
+            step("band8", 20.0),
+            step("band8", 100.0),
+            step("meso", 20.0),
+            step("meso", 100.0),
+        )
+        contrast = (
+            b20 is not None
+            and m100 is not None
+            and bool(b20["furrow"])
+            and b20["status"] == "ok"
+            and not bool(m100["furrow"])
+            and m100["status"] == "ok"
+        )
+        rc = key[3] if key[3] == "data" else f"{float(key[3]):g}"
+        print(
+            f"| {key[0]} | {key[1]:g} | {key[2]:g} | {rc} | {show(b20)} | {show(b100)} | "
+            f"{show(m20)} | {show(m100)} | {'yes' if contrast else 'no'} |"
+        )
+    print()
+    print("| reading | h | λ | C_ref | map | γ | L = 20 | L = 36 | L = 48 |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    flagged = main_steps[
+        (~main_steps["same_class_L20_L36"])
+        | (main_steps.get("same_class_L36_L48", pd.Series("", index=main_steps.index)) != "")
+    ]
+    for _, row in flagged.iterrows():
+        rc = row["reference_curvature"]
+        rc = rc if rc == "data" else f"{float(rc):g}"
+        print(
+            f"| {row['reading']} | {row['thickness']:g} | {row['stiffness_ratio']:g} | {rc} | "
+            f"{row['activity']} | {row['gamma']:g} | {_cell(row, 20)} | {_cell(row, 36)} | "
+            f"{_cell(row, 48) if 'furrow_L48' in row else ''} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
