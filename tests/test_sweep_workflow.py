@@ -6,6 +6,7 @@ row reproduced by a separate run of its script, only changed points rerun, resum
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -232,3 +233,38 @@ def test_a_killed_sweep_resumes_and_keeps_finished_points(sweep_run, tmp_path):
     pd.testing.assert_frame_equal(
         _untimed(pd.read_csv(work / TABLE)), _untimed(table), check_exact=True
     )
+
+
+def _sweep_points_of(work, configfiles, targets, data_dir) -> dict[str, set[str]]:
+    """{sweep: point ids} of the sweep_point jobs a dry run of ``targets`` plans."""
+    res = snakemake(
+        work, "-n", *targets, "--config", f"data_dir={data_dir}", configfiles=configfiles
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    points: dict[str, set[str]] = {}
+    for sweep, point in re.findall(r"sweep=(\w+), point=(p[0-9a-f]+)", res.stdout + res.stderr):
+        points.setdefault(sweep, set()).add(point)
+    return points
+
+
+def test_the_regime_map_at_l36_runs_the_l20_maps_points(tmp_path, data_dir):
+    """config/regime_L36.yaml is config/regime.yaml's map on the L = 36 sample: the same
+    128 parameter points, with the same ids, which docs/validation/regime_resolution.py
+    matches across L."""
+    work = new_workdir(tmp_path / "w")
+    paper = work / "config" / "paper.yaml"
+    low = _sweep_points_of(
+        work,
+        (paper, work / "config" / "regime.yaml"),
+        [f"results/paper_L20/sweep/{n}/table.csv" for n in ("regime", "regime_curvature")],
+        data_dir,
+    )
+    high = _sweep_points_of(
+        work,
+        (paper, work / "config" / "regime_L36.yaml"),
+        [f"results/paper/sweep/{n}/table.csv" for n in ("regime36", "regime36_curvature")],
+        data_dir,
+    )
+    assert len(low["regime"]) == 112 and len(low["regime_curvature"]) == 16
+    assert high["regime36"] == low["regime"]
+    assert high["regime36_curvature"] == low["regime_curvature"]
