@@ -29,6 +29,7 @@ from spharm_mech.fit.config import ReconstructConfig
 from spharm_mech.io.shp3 import write_shp3
 from spharm_mech.stages.from_shape import from_shape
 from spharm_mech.stages.sweep import run_point
+from spharm_mech.threads import limit_threads
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
 SHAPE = DATA / "spharm_mech_original" / "vfi_result.shp3"
@@ -105,6 +106,7 @@ def main() -> None:
     parser.add_argument("--points", nargs="*", help="point ids (default: near a boundary)")
     parser.add_argument("--work", type=Path, default=Path("results/regime_convergence"))
     args = parser.parse_args()
+    limit_threads()  # as the CLI and the workflow jobs: one BLAS thread (spharm_mech.threads)
     rows = read_rows(args.sweep_dir)
     if args.points:
         chosen = list(dict.fromkeys(args.points))
