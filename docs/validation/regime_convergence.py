@@ -105,6 +105,11 @@ def main() -> None:
     parser.add_argument("--lmax", type=int, nargs="+", default=[36, 48])
     parser.add_argument("--points", nargs="*", help="point ids (default: near a boundary)")
     parser.add_argument("--work", type=Path, default=Path("results/regime_convergence"))
+    parser.add_argument(
+        "--last-gamma",
+        type=float,
+        help="end each re-run's γ path at this step (the earlier steps are the same path)",
+    )
     args = parser.parse_args()
     limit_threads()  # as the CLI and the workflow jobs: one BLAS thread (spharm_mech.threads)
     rows = read_rows(args.sweep_dir)
@@ -125,6 +130,9 @@ def main() -> None:
             source = by_point[pid]
             run_dir = args.sweep_dir / source["sweep"] / "points" / pid / "run"
             simulation = yaml.safe_load((run_dir / "simulation.yaml").read_text())
+            if args.last_gamma is not None:
+                path = [g for g in simulation["gamma_steps"] if g <= args.last_gamma]
+                simulation["gamma_steps"] = path
             folder = args.work / f"L{lmax}" / pid
             table = folder / "table.csv"
             t0 = time.perf_counter()
