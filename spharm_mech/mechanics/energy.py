@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from spharm_mech.mechanics._shell_kernel import add_volume_gradient, shell_terms, volume_sum
 from spharm_mech.mechanics.material import Material
 from spharm_mech.sh.transform import SHGrid
-from spharm_mech.surface.align import MIRROR_COORDINATE_PARITY
+from spharm_mech.surface.align import MIRROR_COORDINATE_PARITY, mirror_mask
 from spharm_mech.surface.geometry import surface_geometry
 
 DERIVS = ("value", "theta", "phi", "theta2", "thetaphi", "phi2")
@@ -112,8 +112,8 @@ class ShellEnergy:
         The shell is mirror-symmetric across the sagittal plane (canonical frame; the
         reference and every node field must be): the energy is evaluated on the half grid
         φ ∈ [0, π] with doubled weights off the plane and the mirror syntheses of
-        :class:`~spharm_mech.sh.transform.SHGrid`, about half the cost of the full grid
-        for the same numbers (docs/architecture.md, "Solver"). A call reads only the
+        :class:`~spharm_mech.sh.transform.SHGrid`, about 0.6× the cost of the full grid
+        for the same numbers (docs/architecture.md, "Mirror half grid"). A call reads only the
         symmetric part of its coefficients; the gradient is zero at the others.
     """
 
@@ -172,25 +172,18 @@ class ShellEnergy:
         self.mirror = bool(mirror) and self.grid.n_phi % 2 == 0
         if mirror:
             _check_mirror_symmetric(self)
-        node_fields = (
-            *self._inv0,
-            self._inv_det0,
-            self._strain_weights,
-            self._kw,
-            self.preferred_curvature,
-            self.curvature_spread,
-        )
+        metric = (*self._inv0, self._inv_det0)
+        weighted = (self._strain_weights, self._kw)
+        targets = (self.preferred_curvature, self.curvature_spread)
         if self.mirror:
-            # the half grid: weighted fields (strain, bending, dθdφ) count mirror images twice
+            # the half grid: the weighted fields (strain, bending, dθ dφ) count images twice
             count = self.grid.half_multiplicity
             half = count.size
-            weighted = {4, 5}
-            node_fields = tuple(
-                np.ascontiguousarray(f[:, :half] * (count if i in weighted else 1.0))
-                for i, f in enumerate(node_fields)
-            )
+            metric = tuple(f[:, :half] for f in metric)
+            weighted = tuple(f[:, :half] * count for f in weighted)
+            targets = tuple(f[:, :half] for f in targets)
             self._pw = np.ascontiguousarray(self._pw[:, :half] * count)
-        self._node_fields = node_fields
+        self._node_fields = tuple(np.ascontiguousarray(f) for f in (*metric, *weighted, *targets))
 
     # -- energy -------------------------------------------------------------------------------
     def __call__(
@@ -386,8 +379,6 @@ def mirror_fold(grads: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _check_mirror_symmetric(energy: ShellEnergy) -> None:
     """Refuse a mirror energy whose reference or node fields are not mirror-symmetric."""
-    from spharm_mech.surface.align import mirror_mask
-
     coeffs = energy.reference_coeffs
     odd = np.where(mirror_mask(energy.lmax), 0.0, coeffs)
     if np.abs(odd).max() > 1e-9 * np.abs(coeffs).max():
