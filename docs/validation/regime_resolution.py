@@ -140,9 +140,10 @@ def main() -> None:
     print()
     print("| reading | h | λ | C_ref | map | γ | L = 20 | L = 36 | L = 48 |")
     print("|---|---|---|---|---|---|---|---|---|")
+    # the steps whose class changes with L (between 20 and 36, or 36 and 48)
     flagged = main_steps[
-        (~main_steps["same_class_L20_L36"])
-        | (main_steps.get("same_class_L36_L48", pd.Series("", index=main_steps.index)) != "")
+        (~main_steps["same_class_L20_L36"] & main_steps["furrow_depth_L20"].notna())
+        | (main_steps.get("same_class_L36_L48", pd.Series("", index=main_steps.index)) == "False")
     ]
     for _, row in flagged.iterrows():
         rc = row["reference_curvature"]
