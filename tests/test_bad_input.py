@@ -539,3 +539,20 @@ def test_activity_maps_and_commands_share_one_alias_rule():
     for rule in (lambda g: find_gene_field(shape, g), lambda g: find_field(g, shape.fields)):
         with pytest.raises(InputError, match="no field 'twi'"):
             rule("twi")
+
+
+@pytest.mark.parametrize(
+    "data, key",
+    [
+        ({"mirror": "maybe"}, "mirror"),
+        ({"legacy_stiffness": 1}, "legacy_stiffness"),
+        ({"solver": {"precondition": "no"}}, "precondition"),
+    ],
+)
+def test_a_switch_that_is_not_a_boolean_is_refused(data, key):
+    """A YAML string or number given for a true/false key is named, not read as truthy."""
+    from spharm_mech.errors import InputError
+    from spharm_mech.mechanics.config import simulation_from_dict
+
+    with pytest.raises(InputError, match=f"run.yaml.*{key} must be true or false, got"):
+        simulation_from_dict(data, where="run.yaml")

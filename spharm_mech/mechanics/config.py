@@ -28,6 +28,11 @@ def _build(cls, data: Mapping, where: str):
     unknown = set(data) - known
     if unknown:
         raise InputError(f"{where}: unknown keys {sorted(unknown)}; known keys {sorted(known)}")
+    # a switch given as "maybe" or 1 would pass as truthy: refuse anything but a boolean
+    flags = {f.name for f in dataclasses.fields(cls) if f.type in ("bool", bool)}
+    for key in sorted(flags & set(data)):
+        if not isinstance(data[key], bool):
+            raise InputError(f"{where}: {key} must be true or false, got {data[key]!r}")
     try:
         return cls(**dict(data))
     except (TypeError, ValueError) as exc:
