@@ -13,6 +13,8 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
+import numpy as np
+
 from spharm_mech.activity import ActivityEvent
 from spharm_mech.errors import InputError
 from spharm_mech.mechanics.material import Material
@@ -31,7 +33,7 @@ def _build(cls, data: Mapping, where: str):
     # a switch given as "maybe" or 1 would pass as truthy: refuse anything but a boolean
     flags = {f.name for f in dataclasses.fields(cls) if f.type in ("bool", bool)}
     for key in sorted(flags & set(data)):
-        if not isinstance(data[key], bool):
+        if not isinstance(data[key], bool | np.bool_):
             raise InputError(f"{where}: {key} must be true or false, got {data[key]!r}")
     try:
         return cls(**dict(data))
