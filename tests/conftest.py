@@ -62,3 +62,15 @@ def original_dir(data_dir: Path) -> Path:
     path = data_dir / "spharm_mech_original"
     require_data(path)
     return path
+
+
+@pytest.fixture(scope="session")
+def test_workflow_run(tmp_path_factory) -> Path:
+    """One finished run of the whole workflow on config/test.yaml (about 100 s).
+
+    Shared by the workflow tests (which only read it or dry-run against it) and the
+    reliability tests (which compare fresh runs with it): one run instead of two.
+    """
+    from _workflow_helpers import finished_run, new_workdir
+
+    return finished_run(new_workdir(tmp_path_factory.mktemp("wf") / "run"))

@@ -23,7 +23,6 @@ import yaml
 from _workflow_helpers import (
     ROOT,
     TEST_CONFIG,
-    finished_run,
     job_counts,
     new_workdir,
     overlay,
@@ -32,8 +31,9 @@ from _workflow_helpers import (
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    return finished_run(new_workdir(tmp_path_factory.mktemp("wf") / "run"))
+def run(test_workflow_run):
+    """The session's finished run of config/test.yaml (tests/conftest.py)."""
+    return test_workflow_run
 
 
 @pytest.fixture(scope="module")

@@ -77,8 +77,10 @@ def assert_same_results(a: Path, b: Path) -> dict[str, int]:
 
 
 @pytest.fixture(scope="module")
-def reference_run(tmp_path_factory):
-    return finished_run(new_workdir(tmp_path_factory.mktemp("reliability") / "reference"))
+def reference_run(test_workflow_run):
+    """The session's finished run of config/test.yaml, the one tests/test_workflow.py reads
+    (it only adds results/report.html, which the comparison leaves out)."""
+    return test_workflow_run
 
 
 def test_two_runs_from_scratch_give_identical_results(reference_run, tmp_path):

@@ -1,12 +1,15 @@
 """What a user runs against what the bench times: the VFI run in process, by CLI, by workflow.
 
-The mechanics bench times :func:`~spharm_mech.mechanics.simulate.simulate` in process. A
-user runs ``spharm-mech simulate`` or the workflow's ``simulate_vf`` job, which add the
-interpreter start, the activity map, the thread set-up and the writing of the run folder.
-This bench runs all three on the same canonical BDTNP embryo (``vfi_result.shp3``, L = 36,
-the paper's corrected VFI run γ 2 → 20) one after the other, in :data:`ROUNDS` interleaved
-rounds, and prints the two faces' median wall times as ratios to the in-process median
-(target: within 10 %).
+The mechanics bench times :func:`~spharm_mech.mechanics.simulate.simulate` in process (the
+solver alone). A user runs ``spharm-mech simulate`` or the workflow's ``simulate_vf`` job:
+both call the stage :func:`~spharm_mech.stages.simulate.simulate_shape`, which also reads
+the shape, builds the activity map and writes the run folder (about 1 s), and add the
+interpreter start and imports (about 1 s, open3d's plotting stack included). This bench
+runs, on the same canonical BDTNP embryo (``vfi_result.shp3``, L = 36, the paper's
+corrected VFI run γ 2 → 20), in :data:`ROUNDS` interleaved rounds: the solver in process,
+the stage in process, the CLI and the workflow. It prints the CLI's and the workflow job's
+median wall times as ratios to the stage's in-process median (target: within 10 %: no
+hidden slow-down such as threaded BLAS in what a user runs) and to the solver's.
 """
 
 from __future__ import annotations
@@ -26,30 +29,37 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 
 
-#: Rounds of the three runs, interleaved: the shared machine's speed drifts by tens of
-#: percent over minutes, so one run of each gave ratios of 0.96–1.35 for the same code.
-ROUNDS = 3
+#: Rounds of the four runs, interleaved: the shared machine's speed drifts by tens of
+#: percent over minutes (one run of each gave ratios of 0.96–1.35 for the same code; the
+#: same run 20.7–30.4 s within one round on 2026-12-15), hence medians of five.
+ROUNDS = 5
 
 
 def bench_faces(
     data_dir: Path, *, rounds: int = ROUNDS, print_line: Callable[[str], None] = print
 ) -> dict:
-    """Wall times of the VFI run in process, by ``spharm-mech simulate`` and by the workflow.
+    """Wall times of the VFI run in process (solver, stage), by the CLI and by the workflow.
 
     Parameters
     ----------
     data_dir : Path
         The shared data folder (``spharm_mech_original/vfi_result.shp3``).
     rounds : int
-        Each round runs the three one after the other; the ratios are of the medians.
+        Each round runs the four one after the other; the ratios are of the medians.
 
     Returns
     -------
     dict
-        Per round ``in_process_s``, ``cli_s``, ``workflow_job_s`` (the job's own benchmark
-        file) and ``workflow_s`` (the whole snakemake call) as lists; their medians
-        ``*_median_s``; the ratios ``cli_ratio`` and ``workflow_job_ratio`` of the medians
-        to the in-process median; evaluations per step of each face (last round).
+        Per round, as lists: ``in_process_s`` (the solver), ``stage_s`` (the stage function
+        the CLI and the workflow call), ``cli_s``, ``workflow_job_s`` (the job's own
+        benchmark file) and ``workflow_s`` (the whole snakemake call), the CPU times
+        ``stage_cpu_s`` and ``cli_cpu_s`` and the sums of each run's
+        γ-step wall times ``*_steps_s``; the median ``*_median_s`` of each. Per face
+        (``cli``, ``workflow_job``): ``<face>_ratio`` (its median wall time over the
+        stage's), ``<face>_paired_ratio`` (the median of the per-round ratios),
+        ``cli_cpu_ratio``, ``<face>_solver_ratio`` (over the solver's median) and
+        ``<face>_outside_steps_s`` (median wall time outside the γ steps; also
+        ``stage_outside_steps_s``); evaluations per step of each face (last round).
     """
     from spharm_mech.bench.mechanics import vfi_problem
     from spharm_mech.io.shp3 import write_shp3
@@ -64,53 +74,100 @@ def bench_faces(
             times = _one_round(shape, activity, shape_path, data_dir, tmp / f"round{k}", out)
             for key, value in times.items():
                 out.setdefault(key, []).append(value)
-    for key in ("in_process_s", "cli_s", "workflow_job_s", "workflow_s"):
-        if key in out:
-            out[key.replace("_s", "_median_s")] = float(np.median(out[key]))
-    base = out["in_process_median_s"]
-    out["cli_ratio"] = out["cli_median_s"] / base
+    for key in [k for k in out if k.endswith("_s")]:
+        out[key[: -len("_s")] + "_median_s"] = float(np.median(out[key]))
+    base, solver = out["stage_median_s"], out["in_process_median_s"]
+    faces = [("cli", "spharm-mech simulate")]
+    if "workflow_job_s" in out:
+        faces.append(("workflow_job", "workflow job simulate_vf"))
     line = (
         f"VFI run gamma 2 -> 20 (L=36) as a user runs it, medians of {rounds} interleaved "
-        f"rounds: in process {base:.1f} s (evaluations {out['in_process_evaluations']}); "
-        f"spharm-mech simulate {out['cli_median_s']:.1f} s -> {out['cli_ratio']:.2f}x "
-        f"(evaluations {out['cli_evaluations']})"
+        f"rounds: the stage in process {base:.1f} s (the solver alone {solver:.1f} s, "
+        f"evaluations {out['in_process_evaluations']})"
     )
-    if "workflow_job_s" in out:
-        out["workflow_job_ratio"] = out["workflow_job_median_s"] / base
+    for face, label in faces:
+        wall = out[f"{face}_median_s"]
+        out[f"{face}_ratio"] = wall / base
+        out[f"{face}_solver_ratio"] = wall / solver
+        # per round, against the stage of the same round: the machine's drift cancels
+        paired = np.array(out[f"{face}_s"]) / np.array(out["stage_s"])
+        out[f"{face}_paired_ratio"] = float(np.median(paired))
+        # CPU time where it is measured whole: Snakemake's benchmark samples it (psutil),
+        # which gave half the wall time for a one-thread job, so not for the job
+        if f"{face}_cpu_median_s" in out:
+            out[f"{face}_cpu_ratio"] = out[f"{face}_cpu_median_s"] / out["stage_cpu_median_s"]
+        # what is not a gamma step: start-up, imports, reading, the map, writing
+        out[f"{face}_outside_steps_s"] = float(
+            np.median(np.array(out[f"{face}_s"]) - np.array(out[f"{face}_steps_s"]))
+        )
+        cpu = f", CPU time {out[f'{face}_cpu_ratio']:.2f}x" if f"{face}_cpu_ratio" in out else ""
         line += (
-            f"; workflow job simulate_vf {out['workflow_job_median_s']:.1f} s -> "
-            f"{out['workflow_job_ratio']:.2f}x (evaluations {out['workflow_evaluations']}; "
-            f"the whole snakemake call {out['workflow_median_s']:.1f} s)"
+            f"; {label} {wall:.1f} s -> {out[f'{face}_ratio']:.2f}x the stage "
+            f"(per round {out[f'{face}_paired_ratio']:.2f}x{cpu}), "
+            f"{out[f'{face}_solver_ratio']:.2f}x the solver (evaluations "
+            f"{out[f'{face}_evaluations']})"
         )
+    out["stage_outside_steps_s"] = float(
+        np.median(np.array(out["stage_s"]) - np.array(out["stage_steps_s"]))
+    )
+    if "workflow_s" in out:
+        line += f"; the whole snakemake call {out['workflow_median_s']:.1f} s"
     print_line(line)
-    rows = ", ".join(
-        f"{a:.1f}/{b:.1f}/{c:.1f}"
-        for a, b, c in zip(
-            out["in_process_s"], out["cli_s"], out.get("workflow_job_s", out["cli_s"]), strict=True
+    print_line(
+        "  outside the gamma steps (start-up, imports, reading, the map, writing; medians): "
+        + ", ".join(
+            f"{name} {out[f'{face}_outside_steps_s']:.1f} s"
+            for face, name in [("stage", "stage in process"), *faces]
         )
     )
-    print_line(f"  rounds (in process / CLI / workflow job, s): {rows}")
+    job = out.get("workflow_job_s", [float("nan")] * rounds)
+    rows = ", ".join(
+        f"{a:.1f}/{b:.1f}/{c:.1f}/{d:.1f}"
+        for a, b, c, d in zip(out["in_process_s"], out["stage_s"], out["cli_s"], job, strict=True)
+    )
+    print_line(f"  rounds (solver / stage in process / CLI / workflow job, s): {rows}")
     return out
 
 
 def _one_round(shape, activity, shape_path: Path, data_dir: Path, work: Path, out: dict) -> dict:
-    """One in-process run, one CLI run and one workflow run; their wall times (s)."""
+    """The solver and the stage in process, one CLI run, one workflow run.
+
+    Returns per face its wall time ``<face>_s``, CPU time ``<face>_cpu_s`` (stage and CLI) and the sum of
+    its γ steps' own wall times ``<face>_steps_s`` (s).
+    """
+    import resource
+
     from spharm_mech.mechanics.simulate import SimulationConfig, simulate
+    from spharm_mech.stages.simulate import simulate_shape
+
+    def children_cpu() -> float:
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
 
     times = {}
     t0 = time.perf_counter()
     reports = simulate(shape, activity, SimulationConfig(), log=lambda line: None)
     times["in_process_s"] = time.perf_counter() - t0
     out["in_process_evaluations"] = [r.evaluations for r in reports]
+    # what the CLI and the workflow script call, with the same (default) config
+    t0, c0 = time.perf_counter(), time.process_time()
+    summary = simulate_shape(shape_path, work / "stage", log=lambda line: None)
+    times["stage_s"] = time.perf_counter() - t0
+    times["stage_cpu_s"] = time.process_time() - c0
+    times["stage_steps_s"] = _step_seconds(summary)
+    out["stage_evaluations"] = [int(step["evaluations"]) for step in summary["steps"]]
 
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     cli = [sys.executable, "-m", "spharm_mech.cli", "simulate", str(shape_path)]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), children_cpu()
     done = subprocess.run([*cli, "-o", str(work / "cli")], capture_output=True, text=True, env=env)
     times["cli_s"] = time.perf_counter() - t0
+    times["cli_cpu_s"] = children_cpu() - c0
     if done.returncode != 0:
         raise RuntimeError(f"spharm-mech simulate failed: {done.stderr.strip()[-500:]}")
-    out["cli_evaluations"] = _evaluations(work / "cli" / "summary.json")
+    summary = _summary(work / "cli" / "summary.json")
+    out["cli_evaluations"] = [int(step["evaluations"]) for step in summary["steps"]]
+    times["cli_steps_s"] = _step_seconds(summary)
 
     snakefile = ROOT / "Snakefile"
     if snakefile.is_file():
@@ -144,14 +201,18 @@ def _one_round(shape, activity, shape_path: Path, data_dir: Path, work: Path, ou
             delimiter="\t",
         )
         times["workflow_job_s"] = float(job["s"])
-        out["workflow_evaluations"] = _evaluations(
-            flow / "results" / "paper" / "vf" / "summary.json"
-        )
+        summary = _summary(flow / "results" / "paper" / "vf" / "summary.json")
+        out["workflow_job_evaluations"] = [int(step["evaluations"]) for step in summary["steps"]]
+        times["workflow_job_steps_s"] = _step_seconds(summary)
     return times
 
 
-def _evaluations(summary_path: Path) -> list[int]:
+def _summary(path: Path) -> dict:
     import json
 
-    summary = json.loads(Path(summary_path).read_text())
-    return [int(step.get("evaluations", -1)) for step in summary.get("steps", [])]
+    return json.loads(Path(path).read_text())
+
+
+def _step_seconds(summary: dict) -> float:
+    """The sum of a run's γ steps' own wall times (s), from its summary."""
+    return float(sum(step["wall_time"] for step in summary["steps"]))
