@@ -132,8 +132,8 @@ def bench_faces(
 def _one_round(shape, activity, shape_path: Path, data_dir: Path, work: Path, out: dict) -> dict:
     """The solver and the stage in process, one CLI run, one workflow run.
 
-    Returns per face its wall time ``<face>_s``, CPU time ``<face>_cpu_s`` (stage and CLI) and the sum of
-    its γ steps' own wall times ``<face>_steps_s`` (s).
+    Returns per face its wall time ``<face>_s``, CPU time ``<face>_cpu_s`` (stage and CLI)
+    and the sum of its γ steps' own wall times ``<face>_steps_s`` (s).
     """
     import resource
 
