@@ -115,6 +115,8 @@ def test_table_schema_and_numbers(sweep_run):
     expected = ["sample", "sweep", "point", "events.vf.band_cells"]
     assert list(table.columns[:4]) == expected
     assert set(PARAMETER_COLUMNS) | set(RESULT_COLUMNS) <= set(table.columns)
+    # the point's own wall and CPU time (the job's whole run, not Snakemake's sampled one)
+    assert (table["point_wall_time"] > 0).all() and (table["point_cpu_time"] > 0).all()
     assert table["point"].is_unique and table["point"].str.fullmatch(r"p[0-9a-f]{10}").all()
     assert sorted(table["stiffness_ratio"]) == sorted(spec["axes"]["stiffness_ratio"] * 2)
     assert sorted(table["band_cells"]) == sorted(spec["axes"]["events.vf.band_cells"] * 2)

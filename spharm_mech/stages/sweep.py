@@ -179,20 +179,23 @@ def run_point(
     from spharm_mech.stages.simulate import simulate_shape
 
     run_dir = Path(run_dir)
-    t0 = time.perf_counter()
+    # the point's CPU time measured here: Snakemake's benchmark samples a job's CPU time
+    # every 30 s after its first 30 s, so its cpu_time misses up to 30 s of each job
+    t0, cpu0 = time.perf_counter(), time.process_time()
     # the config in memory; simulate_shape records it as run_dir/simulation.yaml
     summary = simulate_shape(shape_path, run_dir, simulation=simulation, log=log)
     activity = read_shp3(run_dir / "activity.shp3")
     params = parameter_row(simulation, activity.metadata.get("activity", {}), activity.lmax)
-    total = time.perf_counter() - t0
+    total, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     # an axis that is a parameter column (stiffness_ratio, ...) is that column, not a copy
     labels = {k: v for k, v in labels.items() if k not in PARAMETER_COLUMNS}
-    columns = [*labels, *PARAMETER_COLUMNS, *RESULT_COLUMNS, "point_wall_time"]
+    columns = [*labels, *PARAMETER_COLUMNS, *RESULT_COLUMNS, "point_wall_time", "point_cpu_time"]
     rows = [{**labels, **params, **r} for r in step_rows(run_dir, summary, dt)]
     if not rows:  # nothing computed (e.g. the first step's solver failed outright)
         rows = [{**labels, **params, "status": summary.get("status", "failed")}]
     for r in rows:
         r["point_wall_time"] = total
+        r["point_cpu_time"] = cpu  # all threads of this process (s)
     table_path = Path(table_path)
     table_path.parent.mkdir(parents=True, exist_ok=True)
     tmp = table_path.with_name(table_path.name + ".part")
