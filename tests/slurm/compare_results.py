@@ -25,7 +25,7 @@ from pathlib import Path
 
 SKIP_DIRS = {"logs", "benchmarks"}
 SKIP_SUFFIXES = {".png", ".html"}
-TIMING_KEY = re.compile(r"^(wall_time|point_wall_time|timings?(_s)?|time_.*_s)$")
+TIMING_KEY = re.compile(r"^(wall_time|point_wall_time|point_cpu_time|timings?(_s)?|time_.*_s)$")
 NUMBER = re.compile(
     r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?|(?<![A-Za-z_])[-+]?(?:nan|inf)\b"
 )
