@@ -96,10 +96,6 @@ def bench_faces(
         # which gave half the wall time for a one-thread job, so not for the job
         if f"{face}_cpu_median_s" in out:
             out[f"{face}_cpu_ratio"] = out[f"{face}_cpu_median_s"] / out["stage_cpu_median_s"]
-        # what is not a gamma step: start-up, imports, reading, the map, writing
-        out[f"{face}_outside_steps_s"] = float(
-            np.median(np.array(out[f"{face}_s"]) - np.array(out[f"{face}_steps_s"]))
-        )
         cpu = f", CPU time {out[f'{face}_cpu_ratio']:.2f}x" if f"{face}_cpu_ratio" in out else ""
         line += (
             f"; {label} {wall:.1f} s -> {out[f'{face}_ratio']:.2f}x the stage "
@@ -107,9 +103,11 @@ def bench_faces(
             f"{out[f'{face}_solver_ratio']:.2f}x the solver (evaluations "
             f"{out[f'{face}_evaluations']})"
         )
-    out["stage_outside_steps_s"] = float(
-        np.median(np.array(out["stage_s"]) - np.array(out["stage_steps_s"]))
-    )
+    for face in ["stage", *(face for face, _ in faces)]:
+        # what is not a gamma step: start-up, imports, reading, the map, writing
+        out[f"{face}_outside_steps_s"] = float(
+            np.median(np.array(out[f"{face}_s"]) - np.array(out[f"{face}_steps_s"]))
+        )
     if "workflow_s" in out:
         line += f"; the whole snakemake call {out['workflow_median_s']:.1f} s"
     print_line(line)
@@ -154,8 +152,7 @@ def _one_round(shape, activity, shape_path: Path, data_dir: Path, work: Path, ou
     summary = simulate_shape(shape_path, work / "stage", log=lambda line: None)
     times["stage_s"] = time.perf_counter() - t0
     times["stage_cpu_s"] = time.process_time() - c0
-    times["stage_steps_s"] = _step_seconds(summary)
-    out["stage_evaluations"] = [int(step["evaluations"]) for step in summary["steps"]]
+    out["stage_evaluations"], times["stage_steps_s"] = _steps(summary)
 
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     cli = [sys.executable, "-m", "spharm_mech.cli", "simulate", str(shape_path)]
@@ -165,9 +162,7 @@ def _one_round(shape, activity, shape_path: Path, data_dir: Path, work: Path, ou
     times["cli_cpu_s"] = children_cpu() - c0
     if done.returncode != 0:
         raise RuntimeError(f"spharm-mech simulate failed: {done.stderr.strip()[-500:]}")
-    summary = _summary(work / "cli" / "summary.json")
-    out["cli_evaluations"] = [int(step["evaluations"]) for step in summary["steps"]]
-    times["cli_steps_s"] = _step_seconds(summary)
+    out["cli_evaluations"], times["cli_steps_s"] = _steps(_summary(work / "cli" / "summary.json"))
 
     snakefile = ROOT / "Snakefile"
     if snakefile.is_file():
@@ -201,9 +196,9 @@ def _one_round(shape, activity, shape_path: Path, data_dir: Path, work: Path, ou
             delimiter="\t",
         )
         times["workflow_job_s"] = float(job["s"])
-        summary = _summary(flow / "results" / "paper" / "vf" / "summary.json")
-        out["workflow_job_evaluations"] = [int(step["evaluations"]) for step in summary["steps"]]
-        times["workflow_job_steps_s"] = _step_seconds(summary)
+        out["workflow_job_evaluations"], times["workflow_job_steps_s"] = _steps(
+            _summary(flow / "results" / "paper" / "vf" / "summary.json")
+        )
     return times
 
 
@@ -213,6 +208,9 @@ def _summary(path: Path) -> dict:
     return json.loads(Path(path).read_text())
 
 
-def _step_seconds(summary: dict) -> float:
-    """The sum of a run's γ steps' own wall times (s), from its summary."""
-    return float(sum(step["wall_time"] for step in summary["steps"]))
+def _steps(summary: dict) -> tuple[list[int], float]:
+    """A run's evaluations per γ step and the sum of the steps' own wall times (s)."""
+    steps = summary["steps"]
+    return [int(step["evaluations"]) for step in steps], float(
+        sum(step["wall_time"] for step in steps)
+    )
