@@ -12,7 +12,15 @@ much the indicator moves with L. Usage (from the repository root, after the swee
 Without ``--points`` it takes every point near a class boundary (see :func:`near_boundary`)
 and the paper's own points (8-cell band and mesoderm, h = 0.5 µm, λ = 20, both readings).
 Each point's simulation config is read back from its run folder (``run/simulation.yaml``),
-so the re-run differs from the sweep's only in Lmax.
+so the re-run differs from the sweep's only in Lmax. Without the sweep's folders (a fresh
+machine), give the committed tables and the configs the sweep ran with instead: the
+points' configs are then rebuilt as the workflow builds them (the config files merged in
+order, the schema's defaults filled, ``sweep_config.sweep_points``)::
+
+    .venv/bin/python docs/validation/regime_convergence.py \
+        docs/validation/regime/L36_regime36_table.csv OUT.csv --lmax 48 \
+        --configfile config/config.yaml config/paper.yaml config/regime_L36.yaml \
+        --points p123 ...
 """
 
 from __future__ import annotations
@@ -29,7 +37,9 @@ from spharm_mech.fit.config import ReconstructConfig
 from spharm_mech.io.shp3 import write_shp3
 from spharm_mech.stages.from_shape import from_shape
 from spharm_mech.stages.sweep import run_point
+from spharm_mech.sweep_config import sweep_points
 from spharm_mech.threads import limit_threads
+from spharm_mech.workflow_config import scenario_config
 
 DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
 SHAPE = DATA / "spharm_mech_original" / "vfi_result.shp3"
@@ -78,10 +88,44 @@ def paper_point(row: dict) -> bool:
 def read_rows(sweep_dir: Path) -> list[dict]:
     rows = []
     # the points' own tables (complete points only: the gathered table needs all of them)
-    for table in sorted(sweep_dir.glob("*/points/*/table.csv")):
+    tables = [sweep_dir] if sweep_dir.is_file() else sorted(sweep_dir.glob("*/points/*/table.csv"))
+    for table in tables:
         with open(table, newline="") as handle:
             rows.extend(csv.DictReader(handle))
     return rows
+
+
+def _merge(base: dict, overlay: dict) -> dict:
+    """``overlay`` onto ``base`` key by key (nested mappings merged), as Snakemake merges
+    its --configfile files."""
+    out = dict(base)
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def configs_from_files(paths: list[Path]) -> dict[str, dict]:
+    """Point id → simulation config of every sweep in the merged ``paths``, built as
+    workflow/rules/sweep_common.smk builds them (the schema fills the defaults)."""
+    from snakemake.utils import validate  # a validation script may use the workflow's tool
+
+    config: dict = {}
+    for path in paths:
+        config = _merge(config, yaml.safe_load(Path(path).read_text()) or {})
+    config["scenarios"] = {k: v for k, v in config["scenarios"].items() if v is not None}
+    schema = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
+    validate(config, str(schema))
+    out = {}
+    for name, spec in (config.get("sweep") or {}).items():
+        if spec is None:
+            continue
+        base = scenario_config(config, spec.get("scenario") or next(iter(config["scenarios"])))
+        for point in sweep_points(base, spec, name):
+            out[point["id"]] = point["simulation"]
+    return out
 
 
 def shape_at(lmax: int, work: Path) -> Path:
@@ -100,7 +144,9 @@ def shape_at(lmax: int, work: Path) -> Path:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("sweep_dir", type=Path, help="results/<sample>/sweep")
+    parser.add_argument(
+        "sweep_dir", type=Path, help="results/<sample>/sweep, or a gathered table.csv"
+    )
     parser.add_argument("output", type=Path, help="CSV, one row per point, step and Lmax")
     parser.add_argument("--lmax", type=int, nargs="+", default=[36, 48])
     parser.add_argument("--points", nargs="*", help="point ids (default: near a boundary)")
@@ -110,6 +156,12 @@ def main() -> None:
         type=float,
         help="end each re-run's γ path at this step (the earlier steps are the same path)",
     )
+    parser.add_argument(
+        "--configfile",
+        type=Path,
+        nargs="+",
+        help="rebuild the points' configs from these config files (merged in order)",
+    )
     args = parser.parse_args()
     limit_threads()  # as the CLI and the workflow jobs: one BLAS thread (spharm_mech.threads)
     rows = read_rows(args.sweep_dir)
@@ -118,6 +170,7 @@ def main() -> None:
     else:
         chosen = list(dict.fromkeys(r["point"] for r in rows if near_boundary(r) or paper_point(r)))
     by_point = {r["point"]: r for r in rows}
+    configs = configs_from_files(args.configfile) if args.configfile else {}
     out = [
         {**{k: r.get(k) for k in COLUMNS}, "lmax": r.get("lmax")}
         for r in rows
@@ -128,8 +181,11 @@ def main() -> None:
         shape = shape_at(lmax, args.work)
         for pid in chosen:
             source = by_point[pid]
-            run_dir = args.sweep_dir / source["sweep"] / "points" / pid / "run"
-            simulation = yaml.safe_load((run_dir / "simulation.yaml").read_text())
+            if args.configfile:
+                simulation = configs[pid]
+            else:
+                run_dir = args.sweep_dir / source["sweep"] / "points" / pid / "run"
+                simulation = yaml.safe_load((run_dir / "simulation.yaml").read_text())
             if args.last_gamma is not None:
                 path = [g for g in simulation["gamma_steps"] if g <= args.last_gamma]
                 simulation["gamma_steps"] = path

@@ -5,7 +5,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from spharm_mech.surface.intersection import self_intersecting_triangles
 from spharm_mech.surface.shape import SHShape
+
+__all__ = ["VitellineMembrane", "self_intersecting_triangles"]
 
 
 class VitellineMembrane:
@@ -93,16 +96,3 @@ class VitellineMembrane:
         offset = points - closest["points"].numpy().astype(float)
         distance = np.linalg.norm(offset, axis=1) * np.sign(np.einsum("ij,ij->i", offset, normal))
         return distance, normal
-
-
-def self_intersecting_triangles(
-    verts: NDArray[np.float64], faces: NDArray[np.int64]
-) -> NDArray[np.int64]:
-    """Pairs (M, 2) of triangles that intersect each other (open3d's exact test)."""
-    import open3d as o3d
-
-    mesh = o3d.geometry.TriangleMesh(
-        o3d.utility.Vector3dVector(np.asarray(verts, float)),
-        o3d.utility.Vector3iVector(np.asarray(faces, np.int32)),
-    )
-    return np.asarray(mesh.get_self_intersecting_triangles(), dtype=np.int64).reshape(-1, 2)
