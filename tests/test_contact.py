@@ -398,3 +398,35 @@ def test_compiled_displacement_checks_match_numpy():
         flat_p, flat_r = points.reshape(3, -1).T.copy(), reference.reshape(3, -1).T.copy()
         moved = np.sum((flat_p - flat_r) ** 2, axis=1) >= reach2
         assert any_moved(flat_p, flat_r, reach2) == bool(moved.any())
+
+
+def test_paraboloid_projection_equals_a_direct_minimisation():
+    """The compiled Newton projection (mechanics/_paraboloid.py) finds the closest point of
+    z = ½ wᵀQw to each query point, as scipy's minimiser of the squared distance does."""
+    from scipy.optimize import minimize
+
+    from spharm_mech.mechanics._paraboloid import project
+
+    rng = np.random.default_rng(11)
+    n = 25
+    quad = rng.normal(scale=0.02, size=(n, 2, 2))
+    quad = 0.5 * (quad + quad.transpose(0, 2, 1))  # a second fundamental form: symmetric
+    # samples at random positions with random orthonormal frames
+    frames = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    e1, e2, normal = (np.ascontiguousarray(frames[:, :, k]) for k in range(3))
+    origin = rng.normal(scale=50.0, size=(n, 3))
+    local = rng.normal(scale=[2.0, 2.0, 4.0], size=(n, 3))
+    points = origin + local[:, :1] * e1 + local[:, 1:2] * e2 + local[:, 2:] * normal
+    p, pz, w, qw, height = project(points, np.arange(n), origin, e1, e2, normal, quad)
+    np.testing.assert_allclose(p, local[:, :2], atol=1e-9)
+    np.testing.assert_allclose(pz, local[:, 2], atol=1e-9)
+    for k in range(n):
+        q = quad[k]
+
+        def squared(v, k=k, q=q):
+            return np.sum((v - local[k, :2]) ** 2) + (0.5 * v @ q @ v - local[k, 2]) ** 2
+
+        best = minimize(squared, local[k, :2], method="BFGS", options={"gtol": 1e-12})
+        np.testing.assert_allclose(w[k], best.x, atol=1e-6)
+        np.testing.assert_allclose(qw[k], q @ w[k], atol=1e-12)
+        np.testing.assert_allclose(height[k], 0.5 * w[k] @ q @ w[k], atol=1e-12)

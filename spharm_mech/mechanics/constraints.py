@@ -42,10 +42,9 @@ class VitellineMembrane:
         if gap < 0:
             raise ValueError(f"membrane gap must be >= 0 µm, got {gap}")
         outline = SHShape(reference.coeffs)  # geometry only: fields are not needed here
-        tri = outline.triangulate(level)
-        normals = outline.normals_at(tri.theta, tri.phi)
+        tri = outline.triangulate(level, normals=True)
         self.gap = float(gap)
-        self.verts = tri.verts + gap * normals
+        self.verts = tri.verts + gap * tri.normals
         self.faces = tri.faces
         self._scene = o3d.t.geometry.RaycastingScene()
         self._scene.add_triangles(

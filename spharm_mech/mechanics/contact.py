@@ -39,6 +39,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from spharm_mech.mechanics._pairs import any_moved, facing_pairs, moved_beyond, sample_frames
+from spharm_mech.mechanics._paraboloid import project
 from spharm_mech.mechanics._spline import tricubic
 from spharm_mech.mechanics.energy import mirror_expand, mirror_fold
 from spharm_mech.surface.geometry import local_geometry, parameterisation_orientation
@@ -103,8 +104,8 @@ class OutlineSamples:
         second[:, 1, 1] = geo["N"]
         a_inv = np.linalg.inv(a)
         self.quad = np.einsum("nji,njk,nkl->nil", a_inv, second, a_inv)
-        self.points = d["value"]
-        self.normal, self.e1, self.e2 = normal, e1, e2
+        self.points = np.ascontiguousarray(d["value"])
+        self.normal, self.e1, self.e2 = (np.ascontiguousarray(v) for v in (normal, e1, e2))
         self.tree = cKDTree(self.points)
 
     def _project(
@@ -115,32 +116,9 @@ class OutlineSamples:
         Returns the point's frame coordinates ``p`` (N, 2) and height ``pz`` (N,), and the
         foot point's ``w`` (N, 2), ``Q w`` (N, 2) and height (N,) on the paraboloid.
         """
-        rel = points - self.points[nearest]
-        p = np.stack(
-            [
-                np.einsum("ij,ij->i", rel, self.e1[nearest]),
-                np.einsum("ij,ij->i", rel, self.e2[nearest]),
-            ],
-            axis=1,
-        )
-        pz = np.einsum("ij,ij->i", rel, self.normal[nearest])
-        q = self.quad[nearest]
-        w = p.copy()
-        for _ in range(iterations):
-            qw = np.einsum("nij,nj->ni", q, w)
-            height = 0.5 * np.einsum("ni,ni->n", w, qw)
-            resid = height - pz
-            grad = (w - p) + resid[:, None] * qw
-            # the 2x2 Hessian I + (Qw)(Qw)ᵀ + r Q, inverted in closed form
-            h00 = 1.0 + qw[:, 0] ** 2 + resid * q[:, 0, 0]
-            h01 = qw[:, 0] * qw[:, 1] + resid * q[:, 0, 1]
-            h11 = 1.0 + qw[:, 1] ** 2 + resid * q[:, 1, 1]
-            det = h00 * h11 - h01 * h01
-            w[:, 0] -= (h11 * grad[:, 0] - h01 * grad[:, 1]) / det
-            w[:, 1] -= (h00 * grad[:, 1] - h01 * grad[:, 0]) / det
-        qw = np.einsum("nij,nj->ni", q, w)
-        height = 0.5 * np.einsum("ni,ni->n", w, qw)
-        return p, pz, w, qw, height
+        # compiled (mechanics/_paraboloid.py): the table's ~0.7M band nodes, twice per build
+        frame = (self.points, self.e1, self.e2, self.normal, self.quad)
+        return project(points, nearest, *frame, iterations)
 
     def foot_points(
         self, points: NDArray[np.float64], nearest: NDArray[np.int64]

@@ -139,8 +139,7 @@ class SHShape:
         Points within 1e-6 rad of a pole are nudged off it, where ``S_φ`` vanishes
         (curvature is continuous there, so the error is O(1e-6)).
         """
-        eps = 1e-6
-        theta = np.clip(np.ravel(theta), eps, np.pi - eps)
+        theta = np.clip(np.ravel(theta), _POLE_NUDGE, np.pi - _POLE_NUDGE)
         phi = np.ravel(phi)
         orientation = self.geometry().orientation
         d = evaluate_many(self.coeffs, theta, phi, ("theta", "phi", "theta2", "thetaphi", "phi2"))
@@ -154,10 +153,13 @@ class SHShape:
         First derivatives only: a third of the Legendre work of :meth:`local_geometry_at`
         (poles nudged off the same way).
         """
-        eps = 1e-6
-        theta = np.clip(np.ravel(theta), eps, np.pi - eps)
+        theta = np.clip(np.ravel(theta), _POLE_NUDGE, np.pi - _POLE_NUDGE)
         d = evaluate_many(self.coeffs, theta, np.ravel(phi), ("theta", "phi"))
-        cross = np.cross(d["theta"], d["phi"]) * self.geometry().orientation
+        return self._unit_normals(d["theta"], d["phi"])
+
+    def _unit_normals(self, s_theta: NDArray, s_phi: NDArray) -> NDArray[np.float64]:
+        """Outward unit normals ``(N, 3)`` from the tangents ``S_θ``, ``S_φ`` ``(N, 3)``."""
+        cross = np.cross(s_theta, s_phi) * self.geometry().orientation
         return cross / np.linalg.norm(cross, axis=1, keepdims=True)
 
     def field_values(self, name: str, theta: NDArray, phi: NDArray) -> NDArray[np.float64]:
@@ -166,17 +168,31 @@ class SHShape:
             raise KeyError(f"no field {name!r}; fields are {self.field_names}")
         return evaluate(self.fields[name], theta, phi)
 
-    def triangulate(self, level: int = 5) -> Triangulation:
+    def triangulate(self, level: int = 5, *, normals: bool = False) -> Triangulation:
         """Surface mesh from an icosphere in parameter space, faces outward.
 
         Parameters
         ----------
         level : int
             Icosphere subdivision level (5 → 10,242 vertices, 20,480 triangles).
+        normals : bool
+            Also the outward unit normals at the vertices (:meth:`normals_at`, poles
+            nudged the same way), from the same Legendre tables as the positions: one
+            pass over the vertices instead of two (0.26 s less at level 6, L = 36).
         """
         sphere, faces = icosphere(level)
         theta, phi = unit_vectors_to_angles(sphere)
-        values = evaluate(self.all_coefficients(), theta, phi)
+        coeffs = self.all_coefficients()
+        vertex_normals = None
+        if normals:
+            nudged = np.clip(theta, _POLE_NUDGE, np.pi - _POLE_NUDGE)
+            d = evaluate_many(coeffs, nudged, phi, ("value", "theta", "phi"))
+            values = d["value"]
+            at_pole = nudged != theta  # positions at the poles themselves, not nudged
+            values[at_pole] = evaluate(coeffs, theta[at_pole], phi[at_pole])
+            vertex_normals = self._unit_normals(d["theta"][:, :3], d["phi"][:, :3])
+        else:
+            values = evaluate(coeffs, theta, phi)
         verts = values[:, :3]
         signed = np.einsum(
             "ij,ij->i", verts[faces[:, 0]], np.cross(verts[faces[:, 1]], verts[faces[:, 2]])
@@ -184,7 +200,7 @@ class SHShape:
         if signed < 0:  # left-handed parameterisation: flip so faces point outward
             faces = faces[:, ::-1].copy()
         point_fields = {name: values[:, 3 + i] for i, name in enumerate(self.fields)}
-        return Triangulation(verts, faces, theta, phi, point_fields)
+        return Triangulation(verts, faces, theta, phi, point_fields, vertex_normals)
 
 
 @dataclass
@@ -199,6 +215,8 @@ class Triangulation:
     theta, phi : (V,) float
         Parameter angles of each vertex.
     point_fields : dict of str to (V,) float
+    normals : (V, 3) float or None
+        Outward unit normals of the surface at the vertices (``triangulate(normals=True)``).
     """
 
     verts: NDArray[np.float64]
@@ -206,6 +224,12 @@ class Triangulation:
     theta: NDArray[np.float64]
     phi: NDArray[np.float64]
     point_fields: dict[str, NDArray[np.float64]]
+    normals: NDArray[np.float64] | None = None
+
+
+#: Points within this many radians of a pole are moved off it for derivatives, where
+#: ``S_φ`` vanishes (the normal is continuous there, so the error is O(1e-6)).
+_POLE_NUDGE = 1e-6
 
 
 _GRIDS: dict[int, SHGrid] = {}
