@@ -430,3 +430,25 @@ def test_paraboloid_projection_equals_a_direct_minimisation():
         np.testing.assert_allclose(w[k], best.x, atol=1e-6)
         np.testing.assert_allclose(qw[k], q @ w[k], atol=1e-12)
         np.testing.assert_allclose(height[k], 0.5 * w[k] @ q @ w[k], atol=1e-12)
+
+
+def test_penetration_check_remembers_only_the_same_shell():
+    """PenetrationCheck answers as max_membrane_penetration does: for the shell it saw last
+    without measuring again, for any other shell anew."""
+    from spharm_mech.mechanics.checks import PenetrationCheck, max_membrane_penetration
+    from spharm_mech.mechanics.constraints import VitellineMembrane
+    from spharm_mech.surface.shape import SHShape
+
+    sphere = _ellipsoid(50.0, 50.0, 50.0)
+    membrane = VitellineMembrane(SHShape(sphere), 2.0, level=4)  # a sphere of radius 52 µm
+    check = PenetrationCheck(membrane, 4)
+    bigger = 1.06 * sphere  # radius 53 µm: 1 µm beyond the membrane
+    assert check(sphere) == max_membrane_penetration(sphere, membrane, 4) == 0.0
+    first = check(bigger)
+    assert first == pytest.approx(1.0, abs=0.01)
+    assert first == max_membrane_penetration(bigger, membrane, 4)
+    measured = []
+    distance = membrane.signed_distance
+    membrane.signed_distance = lambda points: measured.append(len(points)) or distance(points)
+    assert check(bigger) == first and not measured  # the same shell: remembered
+    assert check(1.04 * sphere) == pytest.approx(0.0, abs=0.01) and measured  # another: anew

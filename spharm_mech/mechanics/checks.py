@@ -70,6 +70,28 @@ def max_membrane_penetration(
     return float(max(dist.max(), 0.0))
 
 
+class PenetrationCheck:
+    """:func:`max_membrane_penetration` of one membrane and level, remembering its last answer.
+
+    The solver's last membrane check (``minimise(membrane_check=...)``) and the step's
+    report (:func:`check_step`) ask about the same final shell; measured on the VFI run,
+    the coefficients are identical, so the second ask (0.3 s at level 6) returns the
+    first's value. A pure function of the coefficients: any other shell is recomputed.
+    """
+
+    def __init__(self, membrane: VitellineMembrane, level: int) -> None:
+        self.membrane, self.level = membrane, int(level)
+        self._last: tuple[NDArray[np.float64], float] | None = None
+
+    def __call__(self, shape_coeffs: NDArray[np.float64]) -> float:
+        """Largest distance (µm) of the shell ``shape_coeffs`` (ncoef, 3) outside the membrane."""
+        if self._last is not None and np.array_equal(self._last[0], shape_coeffs):
+            return self._last[1]
+        value = max_membrane_penetration(shape_coeffs, self.membrane, self.level)
+        self._last = (np.array(shape_coeffs, dtype=float, copy=True), value)
+        return value
+
+
 def contact_position(
     points: NDArray[np.float64], reference_points: NDArray[np.float64]
 ) -> dict[str, float]:
@@ -99,6 +121,7 @@ def check_step(
     self_contact: SelfContact | None,
     bisection: bool,
     log: Callable[[str], None],
+    penetration: Callable[[NDArray[np.float64]], float] | None = None,
 ) -> StepReport:
     """Check a step's solution on its own terms and report it (volume, membrane, intersection).
 
@@ -117,13 +140,18 @@ def check_step(
         The step belongs to the γ bisection after a self-intersecting step.
     log : callable
         Receives the step's one-line summary.
+    penetration : callable, optional
+        ``penetration(coeffs) -> µm`` (a :class:`PenetrationCheck`, shared with the
+        solver); default :func:`max_membrane_penetration` at ``config.membrane_level``.
 
     Returns
     -------
     StepReport
         With its ``violations`` (empty when every check holds).
     """
-    penetration = max_membrane_penetration(result.coeffs, membrane, config.membrane_level)
+    if penetration is None:
+        penetration = PenetrationCheck(membrane, config.membrane_level)
+    penetration = penetration(result.coeffs)
     tri = SHShape(result.coeffs).triangulate(config.intersection_level)
     crossing = self_intersecting_triangles(tri.verts, tri.faces)
     intersecting = len(crossing) > 0

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spharm_mech.mechanics.checks import (
+    PenetrationCheck,
     StepReport,
     check_step,
     contact_position,
@@ -148,6 +149,7 @@ def simulate(
     )
     t0 = time.perf_counter()
     membrane = VitellineMembrane(reference, config.membrane_gap, level=config.membrane_level)
+    penetration = PenetrationCheck(membrane, config.membrane_level)
     log(f"simulate: membrane built in {time.perf_counter() - t0:.1f}s")
     free = FreeCoefficients(ref_coeffs, lmax_fit=config.lmax_fit, mirror=config.mirror)
     if start is None:
@@ -183,13 +185,15 @@ def simulate(
             target_volume=target_volume,
             membrane=membrane,
             self_contact=self_contact,
-            membrane_check=lambda c: max_membrane_penetration(c, membrane, config.membrane_level),
+            membrane_check=penetration,
             membrane_tolerance=config.membrane_tolerance,
             settings=config.solver,
             label=f"gamma={gamma:g}",
             log=log,
         )
-        report = check_step(result, gamma, membrane, config, self_contact, bisection, log)
+        report = check_step(
+            result, gamma, membrane, config, self_contact, bisection, log, penetration
+        )
         if fine is not None:
             report.quadrature = fine(report, energy, log)
         return report
