@@ -291,3 +291,27 @@ def test_vfi_mesoderm_and_dorsal_band(vfi):
     assert band.area < meso.area
     assert band.mean_width < meso.mean_width
     assert band.mean_width == pytest.approx(8 * band.event.nuclear_spacing, rel=0.02)
+
+
+@pytest.mark.realdata
+def test_a_wide_band_is_the_same_band_on_a_finer_grid(vfi):
+    """A 16-cell band on the paper's embryo: 24 % of the area with the band's width, on the
+    solver grid of L = 36 and on the finer one of L = 48 (the outline zero-padded). There
+    the mean width reaches the target a second time, at 46 % of the area (a band round
+    both poles); the band is the smallest elongated region with the width, on both grids."""
+    from spharm_mech.mechanics.settings import SimulationConfig
+    from spharm_mech.mechanics.simulate import solver_grid
+    from spharm_mech.surface.align import symmetrize
+
+    event = ActivityEvent(name="band16", kind="dorsal_band", band_cells=16.0)
+    base = symmetrize(vfi)
+    fractions = []
+    for lmax in (36, 48):
+        shape = base.truncate(lmax)  # zero-padded above the data's 36: the same surface
+        grid = solver_grid(lmax, SimulationConfig())
+        band = activity_map(shape, event, grid=grid)
+        assert band.mean_width == pytest.approx(16 * event.nuclear_spacing, rel=0.01)
+        assert band.band_length > 2.0 * band.mean_width
+        fractions.append(band.area_fraction)
+    assert fractions[0] == pytest.approx(0.24, abs=0.01)
+    assert fractions[1] == pytest.approx(fractions[0], abs=0.01)

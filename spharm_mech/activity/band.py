@@ -93,6 +93,8 @@ def band_length(
 
 #: Area fractions scanned when solving for a band's width (see :func:`band_threshold`).
 _BAND_SCAN = np.geomspace(1e-3, 0.6, 160)
+#: Length over mean width from which an active region counts as a band, not a blob.
+_BAND_ASPECT = 2.0
 
 
 def band_threshold(
@@ -102,31 +104,42 @@ def band_threshold(
     width: float,
     widths: NDArray[np.float64] | None,
 ) -> float:
-    """ε giving the *largest* region whose mean width area/ℓ is ``width`` (µm).
+    """ε giving the smallest *band* whose mean width area/ℓ is ``width`` (µm).
 
     The mean width is not monotonic in ε: the first points above a high ε
     form a round blob (width ≈ length) before the band lengthens along the
-    a-p ridge. So the thresholds giving the area fractions :data:`_BAND_SCAN`
-    are scanned from small to large area, the last one with mean width ≤
-    ``width`` is kept, and the crossing to the next one is bisected in ε.
+    a-p ridge, and a wide band can narrow again once it reaches round the
+    poles. So the thresholds giving the area fractions :data:`_BAND_SCAN` are
+    scanned from small to large area, and the first crossing of ``width`` from
+    below by a region at least :data:`_BAND_ASPECT` times longer than wide is
+    bisected in ε. (Measured on the paper's embryo: a 16-cell band has the
+    width at 24 % of the area and, at L = 48 only, again at 46 %, a band
+    round both poles; "the largest region", the rule before, took that one.)
+    Without such a crossing the last scan point with mean width ≤ ``width``.
     """
     v = np.ravel(signal)
     v_sorted = -np.sort(-v)
     cum = np.cumsum(np.ravel(geometry.area_weights)[np.argsort(-v, kind="stable")])
     weights = geometry.area_weights
 
-    def mean_width(eps: float) -> float:
+    def width_and_length(eps: float) -> tuple[float, float]:
         active = indicator(signal, eps, widths)
         length = band_length(active, geometry, axis)
-        return (active * weights).sum() / length if length > 0 else 0.0
+        return ((active * weights).sum() / length if length > 0 else 0.0), length
+
+    def mean_width(eps: float) -> float:
+        return width_and_length(eps)[0]
 
     ks = np.unique(np.clip(np.searchsorted(cum, _BAND_SCAN * cum[-1]) + 1, 1, v.size - 1))
     eps_scan = np.array([epsilon_between(v_sorted, int(k)) for k in ks])  # decreasing
-    widths_scan = np.array([mean_width(e) for e in eps_scan])  # ~160 cheap O(N) evaluations
-    below = np.flatnonzero(widths_scan <= width)
-    if below.size == 0:
+    # ~160 cheap O(N) evaluations
+    widths_scan, lengths_scan = np.array([width_and_length(e) for e in eps_scan]).T
+    below = widths_scan <= width
+    if not below.any():
         return float(eps_scan[0])
-    i = below[-1]
+    elongated = lengths_scan >= _BAND_ASPECT * widths_scan
+    crossings = np.flatnonzero(below[:-1] & ~below[1:] & elongated[:-1])
+    i = int(crossings[0]) if crossings.size else int(np.flatnonzero(below)[-1])
     if i == ks.size - 1:
         return float(eps_scan[-1])
     hi, lo = float(eps_scan[i]), float(eps_scan[i + 1])  # W(hi) <= width < W(lo)
