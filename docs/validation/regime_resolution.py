@@ -6,8 +6,9 @@ band and the mesoderm (``regime/L36_regime36_table.csv``,
 ``regime/L36_regime36_curvature_table.csv``: config/regime_L36.yaml, the same parameter
 sets on the data's own degree) and the L = 48 re-runs of the L = 36 points near a class
 boundary (``regime/L48_convergence.csv``:
-docs/validation/regime_convergence.py on the L = 36 sweep folder). Points are matched by
-their id, a hash of the parameters that does not depend on the sample or Lmax. Writes
+docs/validation/regime_convergence.py on the L = 36 sweep folder, or on the committed
+L = 36 tables with the configs rebuilt from the config files: ``--configfile``). Points
+are matched by their id, a hash of the parameters that does not depend on the sample or Lmax. Writes
 ``regime/resolution.csv`` (one row per point and step: depth, concave fraction, class and
 status at each L, and whether the class is the same) and prints the contrast table at
 L = 36 and the class-change counts. Usage, from the repository root::
@@ -99,6 +100,16 @@ def main() -> None:
             f"L = 36 vs 48: {with48['point'].nunique()} points, {len(flips)} of "
             f"{len(with48)} steps change class"
         )
+        # per map and γ: how many parameter sets were re-run at L = 48, how many changed
+        for activity, gamma in [("band8", 20.0), ("meso", 100.0)]:
+            rows = with48[(with48["activity"] == activity) & (with48["gamma"] == gamma)]
+            held = int((rows["same_class_L36_L48"] == "True").sum())
+            print(f"  {activity} gamma = {gamma:g}: the class holds in {held} of {len(rows)} sets")
+        others = with48[~with48["activity"].isin(["band8", "meso"])]
+        for gamma in (20.0, 100.0):
+            rows = others[others["gamma"] == gamma]
+            held = int((rows["same_class_L36_L48"] == "True").sum())
+            print(f"  bands of 4-16 cells gamma = {gamma:g}: holds in {held} of {len(rows)}")
     print()
     print(
         "| reading | h (µm) | λ | C_ref | band8 γ=20 | band8 γ=100 | meso γ=20 | meso γ=100 "
