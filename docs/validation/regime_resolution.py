@@ -53,6 +53,17 @@ def _cell(row: pd.Series, lmax: int) -> str:
     return f"{depth:.1f}/{row[f'concave_fraction_L{lmax}']:.2f} {mark}{bad}"
 
 
+def _near_boundary_l36(row: pd.Series) -> bool:
+    from regime_convergence import near_boundary  # the sibling script's rule
+
+    return near_boundary(
+        {
+            "furrow_depth": row["furrow_depth_L36"],
+            "concave_fraction": row["concave_fraction_L36"],
+        }
+    )
+
+
 def main() -> None:
     l20 = _load(["regime_table.csv", "regime_curvature_table.csv"])
     l36 = _load(["L36_regime36_table.csv", "L36_regime36_curvature_table.csv"])
@@ -105,6 +116,16 @@ def main() -> None:
             rows = with48[(with48["activity"] == activity) & (with48["gamma"] == gamma)]
             held = int((rows["same_class_L36_L48"] == "True").sum())
             print(f"  {activity} gamma = {gamma:g}: the class holds in {held} of {len(rows)} sets")
+        # the steps near a class boundary (regime_convergence.near_boundary) and how many
+        # of them were re-run at L = 48
+        near = main_steps[main_steps.apply(_near_boundary_l36, axis=1)]
+        for (group, gamma), rows in near.groupby(
+            [near["activity"].where(near["activity"].isin(["band8", "meso"]), "bands"), "gamma"]
+        ):
+            print(
+                f"  near a boundary at L = 36, {group} gamma = {gamma:g}: "
+                f"{int(rows['furrow_depth_L48'].notna().sum())} of {len(rows)} re-run at L = 48"
+            )
         others = with48[~with48["activity"].isin(["band8", "meso"])]
         for gamma in (20.0, 100.0):
             rows = others[others["gamma"] == gamma]
