@@ -3,7 +3,7 @@
 numba, because :class:`~spharm_mech.mechanics.contact.MembraneDistance` projects the
 ~680,000 band nodes of its table twice at every simulation start (BDTNP embryo, L = 36),
 and the numpy version of these six Newton steps on (N, 2) arrays took 0.9 s of the
-membrane's 1.5 s build there, against ~0.05 s for this loop over the nodes (measured on
+membrane's 1.5 s build there, against 0.12 s for this loop over the nodes (measured on
 this 2-core machine; see docs/architecture.md, "Membrane contact").
 """
 
