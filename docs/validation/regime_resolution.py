@@ -10,8 +10,9 @@ docs/validation/regime_convergence.py on the L = 36 sweep folder, or on the comm
 L = 36 tables with the configs rebuilt from the config files: ``--configfile``). Points
 are matched by their id, a hash of the parameters that does not depend on the sample or Lmax. Writes
 ``regime/resolution.csv`` (one row per point and step: depth, concave fraction, class and
-status at each L, and whether the class is the same) and prints the contrast table at
-L = 36 and the class-change counts. Usage, from the repository root::
+status at each L, and whether the class is the same) and prints the class-change counts,
+the contrast table at L = 36, the steps whose class changes with L and the band-width
+table (docs/validation/README.md prints them as they come). Usage, from the repository root::
 
     .venv/bin/python docs/validation/regime_resolution.py
 """
@@ -184,6 +185,33 @@ def main() -> None:
             f"| {row['reading']} | {row['thickness']:g} | {row['stiffness_ratio']:g} | {rc} | "
             f"{row['activity']} | {row['gamma']:g} | {_cell(row, 20)} | {_cell(row, 36)} | "
             f"{_cell(row, 48) if 'furrow_L48' in row else ''} |"
+        )
+    print()
+    _print_band_widths(l36)
+
+
+def _print_band_widths(l36: pd.DataFrame) -> None:
+    """The γ = 20 steps per map and reading (C_ref from the data), ordered by active area:
+    how many fold with their checks passed, how many fail a check, how deep they go."""
+    data = l36[l36["reference_curvature"] == "data"]
+    points = data.groupby(["activity", "reading"])["point"].nunique()
+    steps = data[data["gamma"] == 20.0]
+    print(
+        "| map | active area | reading | points | furrow | ✗ | median depth (µm) "
+        "| deepest passing (µm) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    groups = sorted(
+        steps.groupby(["activity", "reading"]),
+        key=lambda item: (item[1]["active_fraction"].iloc[0], item[0][1]),
+    )
+    for (activity, reading), rows in groups:
+        passing = rows[rows["status"] == "ok"]
+        print(
+            f"| {activity} | {100 * rows['active_fraction'].iloc[0]:.1f} % | {reading} | "
+            f"{len(rows)} of {points[(activity, reading)]} | {int(passing['furrow'].sum())} | "
+            f"{int((rows['status'] != 'ok').sum())} | {rows['furrow_depth'].median():.1f} | "
+            f"{passing['furrow_depth'].max():.1f} |"
         )
 
 
