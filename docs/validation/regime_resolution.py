@@ -8,11 +8,12 @@ sets on the data's own degree) and the L = 48 re-runs of the L = 36 points near 
 boundary (``regime/L48_convergence.csv``:
 docs/validation/regime_convergence.py on the L = 36 sweep folder, or on the committed
 L = 36 tables with the configs rebuilt from the config files: ``--configfile``). Points
-are matched by their id, a hash of the parameters that does not depend on the sample or Lmax. Writes
-``regime/resolution.csv`` (one row per point and step: depth, concave fraction, class and
-status at each L, and whether the class is the same) and prints the class-change counts,
-the contrast table at L = 36, the steps whose class changes with L and the band-width
-table (docs/validation/README.md prints them as they come). Usage, from the repository root::
+are matched by their id, a hash of the parameters that does not depend on the sample or
+Lmax. Writes ``regime/resolution.csv`` (one row per point and step: depth, concave
+fraction, class and status at each L, the depth's change with L and whether the class is
+the same) and prints the class-change counts, the contrast table at L = 36, the steps
+whose class changes with L and the band-width table (docs/validation/README.md prints them
+as they come). Usage, from the repository root::
 
     .venv/bin/python docs/validation/regime_resolution.py
 """
@@ -84,9 +85,14 @@ def main() -> None:
             how="left",
         )
     joined["same_class_L20_L36"] = joined["furrow_L20"] == joined["furrow_L36"]
+    # the sweep table's convention (analysis.sweep.add_lmax_change): this L minus the higher
+    joined["furrow_depth_change_L20_L36"] = joined["furrow_depth_L20"] - joined["furrow_depth_L36"]
     if "furrow_L48" in joined:
         has48 = joined["furrow_depth_L48"].notna()
         joined["same_class_L36_L48"] = ""
+        joined["furrow_depth_change_L36_L48"] = (
+            joined["furrow_depth_L36"] - joined["furrow_depth_L48"]
+        )
         joined.loc[has48, "same_class_L36_L48"] = (
             joined.loc[has48, "furrow_L36"] == joined.loc[has48, "furrow_L48"]
         ).astype(str)
