@@ -114,9 +114,12 @@ def main() -> None:
     if "furrow_L48" in joined:
         with48 = main_steps[main_steps["furrow_depth_L48"].notna()]
         flips = with48[with48["same_class_L36_L48"] == "False"]
+        change48 = with48["furrow_depth_change_L36_L48"].abs()
         print(
             f"L = 36 vs 48: {with48['point'].nunique()} points, {len(flips)} of "
-            f"{len(with48)} steps change class"
+            f"{len(with48)} steps change class; |depth change| median {change48.median():.2f} um, "
+            f"quartiles {change48.quantile(0.25):.2f} / {change48.quantile(0.75):.2f}, "
+            f"max {change48.max():.1f}"
         )
         # per map and γ: how many parameter sets were re-run at L = 48, how many changed
         for activity, gamma in [("band8", 20.0), ("meso", 100.0)]:
