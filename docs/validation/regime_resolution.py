@@ -23,6 +23,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pandas as pd
+from regime_convergence import near_boundary  # the sibling script's rule (same folder)
 
 HERE = Path(__file__).resolve().parent / "regime"
 KEEP = [
@@ -56,14 +57,17 @@ def _cell(row: pd.Series, lmax: int) -> str:
 
 
 def _near_boundary_l36(row: pd.Series) -> bool:
-    from regime_convergence import near_boundary  # the sibling script's rule
-
     return near_boundary(
         {
             "furrow_depth": row["furrow_depth_L36"],
             "concave_fraction": row["concave_fraction_L36"],
         }
     )
+
+
+def _held(rows: pd.DataFrame) -> int:
+    """How many of ``rows`` keep their furrow class from L = 36 to 48."""
+    return int((rows["same_class_L36_L48"] == "True").sum())
 
 
 def main() -> None:
@@ -124,8 +128,10 @@ def main() -> None:
         # per map and γ: how many parameter sets were re-run at L = 48, how many changed
         for activity, gamma in [("band8", 20.0), ("meso", 100.0)]:
             rows = with48[(with48["activity"] == activity) & (with48["gamma"] == gamma)]
-            held = int((rows["same_class_L36_L48"] == "True").sum())
-            print(f"  {activity} gamma = {gamma:g}: the class holds in {held} of {len(rows)} sets")
+            print(
+                f"  {activity} gamma = {gamma:g}: the class holds in {_held(rows)} of "
+                f"{len(rows)} sets"
+            )
         # the steps near a class boundary (regime_convergence.near_boundary) and how many
         # of them were re-run at L = 48
         near = main_steps[main_steps.apply(_near_boundary_l36, axis=1)]
@@ -139,8 +145,7 @@ def main() -> None:
         others = with48[~with48["activity"].isin(["band8", "meso"])]
         for gamma in (20.0, 100.0):
             rows = others[others["gamma"] == gamma]
-            held = int((rows["same_class_L36_L48"] == "True").sum())
-            print(f"  bands of 4-16 cells gamma = {gamma:g}: holds in {held} of {len(rows)}")
+            print(f"  bands of 4-16 cells gamma = {gamma:g}: holds in {_held(rows)} of {len(rows)}")
     print()
     print(
         "| reading | h (µm) | λ | C_ref | band8 γ=20 | band8 γ=100 | meso γ=20 | meso γ=100 "
