@@ -60,3 +60,32 @@ def test_a_rotated_shifted_shape_is_put_back_in_the_canonical_pose(tmp_path):
     np.testing.assert_allclose(
         out.field_values("sna", theta, phi), reference.field_values("sna", theta, phi), atol=1e-8
     )
+
+
+def test_a_coarser_shape_is_zero_padded_to_lmax_after_alignment(tmp_path):
+    """lmax above the file's degree: the same surface and fields (those of the known
+    shape before the rigid motion), aligned on the data's own degrees, with exact zeros
+    above them; the sidecar keeps the file's degree."""
+    truth = synthetic_embryo(lmax=6, n_nuclei=600).shape
+    rot = Rotation.from_euler("xyz", [-20, 40, 75], degrees=True).as_matrix()
+    moved = transform_object(truth, rot, np.array([-5.0, 8.0, 2.0]))
+    src = write_shp3(moved, tmp_path / "moved.shp3")
+    out = from_shape(src, tmp_path / "shape.shp3", config=ReconstructConfig(lmax=10))
+    back = read_shp3(tmp_path / "shape.shp3")
+    assert out.lmax == back.lmax == 10 and back.metadata["source_shape"]["lmax"] == 6
+    n6 = (6 + 1) ** 2
+    assert np.all(back.coeffs[n6:] == 0.0) and np.any(back.coeffs[:n6] != 0.0)
+    assert all(np.all(values[n6:] == 0.0) for values in back.fields.values())
+    theta = np.linspace(0.1, 3.0, 9)
+    phi = np.linspace(0.0, 6.2, 9)
+    p_back = back.positions(theta, phi) - back.coeffs[0]
+    p_true = truth.positions(theta, phi) - truth.coeffs[0]
+    np.testing.assert_allclose(p_back, p_true, atol=1e-6 * np.abs(p_true).max())
+    np.testing.assert_allclose(
+        back.field_values("sna", theta, phi), truth.field_values("sna", theta, phi), atol=1e-8
+    )
+    # the same transform as at the data's degree: padding does not enter the alignment
+    same = from_shape(src, tmp_path / "shape6.shp3", config=ReconstructConfig(lmax=6))
+    np.testing.assert_allclose(
+        back.metadata["alignment"]["rotation"], same.metadata["alignment"]["rotation"], atol=1e-12
+    )

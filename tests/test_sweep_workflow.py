@@ -250,9 +250,9 @@ def _sweep_points_of(work, configfiles, targets, data_dir) -> dict[str, set[str]
 
 
 def test_the_regime_map_at_l36_runs_the_l20_maps_points(tmp_path, data_dir):
-    """config/regime_L36.yaml is config/regime.yaml's map on the L = 36 sample: the same
-    128 parameter points, with the same ids, which docs/validation/regime_resolution.py
-    matches across L."""
+    """config/regime_L36.yaml is config/regime.yaml's map on the L = 36 sample, and
+    config/regime_L48.yaml the same on the L = 48 one: the same 128 parameter points, with
+    the same ids, which docs/validation/regime_resolution.py matches across L."""
     work = new_workdir(tmp_path / "w")
     paper = work / "config" / "paper.yaml"
     low = _sweep_points_of(
@@ -270,3 +270,11 @@ def test_the_regime_map_at_l36_runs_the_l20_maps_points(tmp_path, data_dir):
     assert len(low["regime"]) == 112 and len(low["regime_curvature"]) == 16
     assert high["regime36"] == low["regime"]
     assert high["regime36_curvature"] == low["regime_curvature"]
+    # config/regime_L48.yaml on top: the same points on the sample zero-padded to L = 48
+    finest = _sweep_points_of(
+        work,
+        (paper, work / "config" / "regime_L36.yaml", work / "config" / "regime_L48.yaml"),
+        [f"results/paper_L48/sweep/{n}/table.csv" for n in ("regime36", "regime36_curvature")],
+        data_dir,
+    )
+    assert finest == high

@@ -4,9 +4,13 @@ The samples table's ``shape`` column: e.g. the original's ``vfi_result.shp3``, t
 embryo with the dorsal field the paper's dorsal-band map needs. No surfacing or fitting:
 the shape is truncated to ``reconstruct.lmax`` if it is finer, then put in the canonical
 pose (:func:`spharm_mech.fit.pipeline.align_shape`, oriented by
-``reconstruct.ventral_field`` / ``anterior_field``) when ``reconstruct.align``; the
-sidecar records the transform (``alignment``, from the file's frame) like a
-reconstruction's, so tracks and cells given in the file's frame are registered alike.
+``reconstruct.ventral_field`` / ``anterior_field``) when ``reconstruct.align``, then
+zero-padded to ``reconstruct.lmax`` if it is coarser: the same surface and fields, with
+the degrees the mechanics may deform (its unknowns are the shape's coefficients, e.g. the
+regime map at L = 48 on the L = 36 embryo). Padding after the alignment keeps the
+alignment that of the data's own degrees. The sidecar records the transform
+(``alignment``, from the file's frame) like a reconstruction's, so tracks and cells given
+in the file's frame are registered alike, and ``source_shape`` the file and its degree.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ def from_shape(
     config: ReconstructConfig | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> SHShape:
-    """Read, truncate, align and write a shape; returns the written shape.
+    """Read, truncate, align, zero-pad and write a shape; returns the written shape.
 
     Parameters
     ----------
@@ -40,7 +44,8 @@ def from_shape(
     output : path-like
         The ``.shp3`` to write (``<output>.json`` gets the sidecar).
     config : ReconstructConfig, optional
-        Only ``lmax``, ``align``, ``ventral_field`` and ``anterior_field`` are used.
+        Only ``lmax`` (the written shape's degree), ``align``, ``ventral_field`` and
+        ``anterior_field`` are used.
     """
     from dataclasses import asdict
 
@@ -70,6 +75,8 @@ def from_shape(
             f"align: ventral field {transform['ventral_field']}, anterior field "
             f"{transform['anterior_field']}"
         )
+    if config.lmax > shape.lmax:
+        shape = shape.truncate(config.lmax)  # zero coefficients above the data's degree
     metadata.update(
         {k: v for k, v in shape.metadata.items() if k not in ("alignment", "source_shape")}
     )
@@ -77,5 +84,11 @@ def from_shape(
     metadata["timings_s"] = {"total": time.perf_counter() - t0}
     shape = shape.copy(metadata=metadata)
     write_shp3(shape, output)
-    say(f"shape {shape_path}: L={source_lmax} -> {shape.lmax}, {len(shape.fields)} fields")
+    if shape.lmax > source_lmax:
+        change = "zero-padded"
+    elif shape.lmax < source_lmax:
+        change = "truncated"
+    else:
+        change = "as read"
+    say(f"shape {shape_path}: L={source_lmax} -> {shape.lmax} ({change}), {len(shape.fields)} fields")
     return shape

@@ -94,7 +94,7 @@ def reconstruct_sample(
 
     Exactly one of ``points`` (with optional ``genes``: :func:`~.reconstruct.from_points`),
     ``mesh`` (:func:`~.reconstruct.from_mesh`) or ``shape`` (an existing ``.shp3``,
-    truncated to ``config.lmax`` and aligned: :func:`~.from_shape.from_shape`).
+    truncated or zero-padded to ``config.lmax`` and aligned: :func:`~.from_shape.from_shape`).
     Returns the written shape.
     """
     from spharm_mech.errors import InputError
