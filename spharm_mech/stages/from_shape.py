@@ -90,5 +90,8 @@ def from_shape(
         change = "truncated"
     else:
         change = "as read"
-    say(f"shape {shape_path}: L={source_lmax} -> {shape.lmax} ({change}), {len(shape.fields)} fields")
+    say(
+        f"shape {shape_path}: L={source_lmax} -> {shape.lmax} ({change}), "
+        f"{len(shape.fields)} fields"
+    )
     return shape
