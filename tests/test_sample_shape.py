@@ -14,6 +14,18 @@ from spharm_mech.surface.align import transform_object
 from spharm_mech.synthetic.embryo import synthetic_embryo
 
 
+def assert_same_surface_and_sna(shape, reference) -> None:
+    """The same outline up to a translation and the same sna field, at the same (θ, φ)."""
+    theta = np.linspace(0.1, 3.0, 9)
+    phi = np.linspace(0.0, 6.2, 9)
+    p_shape = shape.positions(theta, phi) - shape.coeffs[0]
+    p_ref = reference.positions(theta, phi) - reference.coeffs[0]
+    np.testing.assert_allclose(p_shape, p_ref, atol=1e-6 * np.abs(p_ref).max())
+    np.testing.assert_allclose(
+        shape.field_values("sna", theta, phi), reference.field_values("sna", theta, phi), atol=1e-8
+    )
+
+
 def test_field_names_from_a_hand_written_header(tmp_path):
     path = tmp_path / "a.shp3"
     header = "n_shapes = 1\nL_max = 0\nn_components = 5\nx\ty\tz\tsna__6\thbP__6]\n\n"
@@ -51,15 +63,7 @@ def test_a_rotated_shifted_shape_is_put_back_in_the_canonical_pose(tmp_path):
     alignment = back.metadata["alignment"]
     np.testing.assert_allclose(np.array(alignment["rotation"]) @ rot, np.eye(3), atol=1e-6)
     assert alignment["ventral_field"] == "sna" and alignment["anterior_field"] == "Dfd"
-    reference = truth.truncate(8)
-    theta = np.linspace(0.2, 3.0, 7)
-    phi = np.linspace(0.0, 6.0, 7)
-    p_back = out.positions(theta, phi) - out.coeffs[0]
-    p_ref = reference.positions(theta, phi) - reference.coeffs[0]
-    np.testing.assert_allclose(p_back, p_ref, atol=1e-6 * np.abs(p_ref).max())
-    np.testing.assert_allclose(
-        out.field_values("sna", theta, phi), reference.field_values("sna", theta, phi), atol=1e-8
-    )
+    assert_same_surface_and_sna(out, truth.truncate(8))
 
 
 def test_a_coarser_shape_is_zero_padded_to_lmax_after_alignment(tmp_path):
@@ -76,14 +80,7 @@ def test_a_coarser_shape_is_zero_padded_to_lmax_after_alignment(tmp_path):
     n6 = (6 + 1) ** 2
     assert np.all(back.coeffs[n6:] == 0.0) and np.any(back.coeffs[:n6] != 0.0)
     assert all(np.all(values[n6:] == 0.0) for values in back.fields.values())
-    theta = np.linspace(0.1, 3.0, 9)
-    phi = np.linspace(0.0, 6.2, 9)
-    p_back = back.positions(theta, phi) - back.coeffs[0]
-    p_true = truth.positions(theta, phi) - truth.coeffs[0]
-    np.testing.assert_allclose(p_back, p_true, atol=1e-6 * np.abs(p_true).max())
-    np.testing.assert_allclose(
-        back.field_values("sna", theta, phi), truth.field_values("sna", theta, phi), atol=1e-8
-    )
+    assert_same_surface_and_sna(back, truth)
     # the same transform as at the data's degree: padding does not enter the alignment
     same = from_shape(src, tmp_path / "shape6.shp3", config=ReconstructConfig(lmax=6))
     np.testing.assert_allclose(

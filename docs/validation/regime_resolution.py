@@ -38,8 +38,11 @@ KEEP = [
 READ = ["furrow_depth", "concave_fraction", "furrow", "status"]
 
 
-def _load(names: list[str]) -> pd.DataFrame:
+def _load(names: list[str]) -> pd.DataFrame | None:
+    """The committed tables ``names`` (those present) as one, or None if none is."""
     frames = [pd.read_csv(HERE / n) for n in names if (HERE / n).is_file()]
+    if not frames:
+        return None
     table = pd.concat(frames, ignore_index=True)
     table["furrow"] = table["furrow"].astype(str) == "True"
     curvature = table["reference_curvature"].astype(object)
@@ -73,7 +76,11 @@ def _held(rows: pd.DataFrame) -> int:
 def main() -> None:
     l20 = _load(["regime_table.csv", "regime_curvature_table.csv"])
     l36 = _load(["L36_regime36_table.csv", "L36_regime36_curvature_table.csv"])
-    l48 = _load(["L48_convergence.csv"]) if (HERE / "L48_convergence.csv").is_file() else None
+    reruns48 = _load(["L48_convergence.csv"])
+    # the L = 48 map through the workflow (config/regime_L48.yaml), when committed: the
+    # L = 48 source of every point it has; regime_convergence.py's re-runs are checked on it
+    map48 = _load(["L48_regime36_table.csv", "L48_regime36_curvature_table.csv"])
+    l48 = map48 if map48 is not None else reruns48
     l20 = l20[l20["activity"].isin(l36["activity"].unique())]
     joined = l36[KEEP + READ].rename(columns={c: f"{c}_L36" for c in READ})
     joined = joined.merge(
@@ -146,14 +153,52 @@ def main() -> None:
         for gamma in (20.0, 100.0):
             rows = others[others["gamma"] == gamma]
             print(f"  bands of 4-16 cells gamma = {gamma:g}: holds in {_held(rows)} of {len(rows)}")
+    if map48 is not None:
+        _print_map48(map48, reruns48)
     print()
+    print("Contrast at L = 36:")
+    _print_contrast(l36)
+    if map48 is not None:
+        print()
+        print("Contrast at L = 48 (the workflow's map):")
+        _print_contrast(map48)
+
+    print()
+    print("| reading | h | λ | C_ref | map | γ | L = 20 | L = 36 | L = 48 |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    # the steps whose class changes with L (between 20 and 36, or 36 and 48)
+    flagged = main_steps[
+        (~main_steps["same_class_L20_L36"] & main_steps["furrow_depth_L20"].notna())
+        | (main_steps.get("same_class_L36_L48", pd.Series("", index=main_steps.index)) == "False")
+    ]
+    for _, row in flagged.iterrows():
+        rc = row["reference_curvature"]
+        rc = rc if rc == "data" else f"{float(rc):g}"
+        print(
+            f"| {row['reading']} | {row['thickness']:g} | {row['stiffness_ratio']:g} | {rc} | "
+            f"{row['activity']} | {row['gamma']:g} | {_cell(row, 20)} | {_cell(row, 36)} | "
+            f"{_cell(row, 48) if 'furrow_L48' in row else ''} |"
+        )
+    print()
+    print("Band widths at L = 36:")
+    _print_band_widths(l36)
+    if map48 is not None:
+        print()
+        print("Band widths at L = 48 (the workflow's map):")
+        _print_band_widths(map48)
+
+
+def _print_contrast(table: pd.DataFrame) -> None:
+    """One row per parameter set: band8 and the mesoderm at γ = 20 and 100, and whether the
+    set shows the paper's contrast (band8 folds at γ = 20 and the mesoderm does not at
+    γ = 100, both passing every check)."""
     print(
         "| reading | h (µm) | λ | C_ref | band8 γ=20 | band8 γ=100 | meso γ=20 | meso γ=100 "
         "| contrast |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     keys = ["reading", "thickness", "stiffness_ratio", "reference_curvature"]
-    for key, group in l36.groupby(keys, sort=True):
+    for key, group in table.groupby(keys, sort=True):
 
         def step(activity: str, gamma: float, group=group):
             rows = group[(group["activity"] == activity) & (group["gamma"] == gamma)]
@@ -184,24 +229,29 @@ def main() -> None:
             f"| {key[0]} | {key[1]:g} | {key[2]:g} | {rc} | {show(b20)} | {show(b100)} | "
             f"{show(m20)} | {show(m100)} | {'yes' if contrast else 'no'} |"
         )
-    print()
-    print("| reading | h | λ | C_ref | map | γ | L = 20 | L = 36 | L = 48 |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    # the steps whose class changes with L (between 20 and 36, or 36 and 48)
-    flagged = main_steps[
-        (~main_steps["same_class_L20_L36"] & main_steps["furrow_depth_L20"].notna())
-        | (main_steps.get("same_class_L36_L48", pd.Series("", index=main_steps.index)) == "False")
-    ]
-    for _, row in flagged.iterrows():
-        rc = row["reference_curvature"]
-        rc = rc if rc == "data" else f"{float(rc):g}"
-        print(
-            f"| {row['reading']} | {row['thickness']:g} | {row['stiffness_ratio']:g} | {rc} | "
-            f"{row['activity']} | {row['gamma']:g} | {_cell(row, 20)} | {_cell(row, 36)} | "
-            f"{_cell(row, 48) if 'furrow_L48' in row else ''} |"
-        )
-    print()
-    _print_band_widths(l36)
+
+
+def _print_map48(map48: pd.DataFrame, reruns48: pd.DataFrame | None) -> None:
+    """What the workflow's L = 48 map holds, and whether regime_convergence.py's re-runs of
+    the same points and steps (the same code outside the workflow) give the same rows."""
+    print(
+        f"L = 48 map: {map48['point'].nunique()} of 128 points, {len(map48)} rows, "
+        f"{int((map48['status'] == 'ok').sum())} pass every check"
+    )
+    if reruns48 is None:
+        return
+    both = map48[["point", "gamma", *READ]].merge(
+        reruns48[["point", "gamma", *READ]], on=["point", "gamma"], suffixes=("", "_rerun")
+    )
+    if both.empty:
+        return
+    depth = (both["furrow_depth"] - both["furrow_depth_rerun"]).abs()
+    print(
+        f"  re-runs of the same steps (L48_convergence.csv): {len(both)} steps, "
+        f"{int((both['furrow'] == both['furrow_rerun']).sum())} same class, "
+        f"{int((both['status'] == both['status_rerun']).sum())} same status, "
+        f"|depth difference| median {depth.median():.2g} um, max {depth.max():.2g}"
+    )
 
 
 def _print_band_widths(l36: pd.DataFrame) -> None:
