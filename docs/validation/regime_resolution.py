@@ -78,9 +78,13 @@ def main() -> None:
     l36 = _load(["L36_regime36_table.csv", "L36_regime36_curvature_table.csv"])
     reruns48 = _load(["L48_convergence.csv"])
     # the L = 48 map through the workflow (config/regime_L48.yaml), when committed: the
-    # L = 48 source of every point it has; regime_convergence.py's re-runs are checked on it
+    # L = 48 source of every point it has (regime_convergence.py's re-runs are checked on
+    # it); the re-runs stand for the points a partial map does not have yet
     map48 = _load(["L48_regime36_table.csv", "L48_regime36_curvature_table.csv"])
-    l48 = map48 if map48 is not None else reruns48
+    l48 = reruns48
+    if map48 is not None:
+        rest = [] if reruns48 is None else [reruns48[~reruns48["point"].isin(map48["point"])]]
+        l48 = pd.concat([map48, *rest], ignore_index=True)
     l20 = l20[l20["activity"].isin(l36["activity"].unique())]
     joined = l36[KEEP + READ].rename(columns={c: f"{c}_L36" for c in READ})
     joined = joined.merge(
@@ -236,7 +240,8 @@ def _print_map48(map48: pd.DataFrame, reruns48: pd.DataFrame | None) -> None:
     the same points and steps (the same code outside the workflow) give the same rows."""
     print(
         f"L = 48 map: {map48['point'].nunique()} of 128 points, {len(map48)} rows, "
-        f"{int((map48['status'] == 'ok').sum())} pass every check"
+        f"{int((map48['status'] == 'ok').sum())} pass every check (the L = 36 vs 48 rows "
+        "above: the map's, and the re-runs' for the points it does not have)"
     )
     if reruns48 is None:
         return
