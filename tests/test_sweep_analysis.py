@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import pandas as pd
 
-from spharm_mech.analysis.sweep import add_lmax_change, plot_depth_vs_width, plot_heatmaps, verdicts
+from spharm_mech.analysis.sweep import (
+    add_lmax_change,
+    axis_values,
+    planned_steps,
+    plot_depth_vs_width,
+    plot_heatmaps,
+    verdicts,
+)
 
 AXES = ["legacy_stiffness", "material.thickness", "events"]
 
@@ -87,3 +94,18 @@ def test_figures_are_written(tmp_path):
     heat = plot_heatmaps(table, AXES, tmp_path / "h.png")
     depth = plot_depth_vs_width(table, AXES, tmp_path / "d.png")
     assert heat.stat().st_size > 5000 and depth.stat().st_size > 5000
+
+
+def test_figures_draw_the_planned_steps_in_numeric_order():
+    """A path 2 -> 20 -> 100 whose γ = 100 step failed and was bisected (60, 40): the
+    figures' rows are the three planned steps; λ labels sort as numbers, not as text."""
+    table = pd.DataFrame(
+        {
+            "gamma_steps": ["2-20-100"] * 5 + ["2.5"],
+            "gamma": [2.0, 20.0, 100.0, 60.0, 40.0, 2.5],
+        }
+    )
+    assert list(planned_steps(table)) == [True, True, True, False, False, True]
+    assert planned_steps(table.drop(columns="gamma_steps")).all()
+    assert axis_values(pd.Series([20.0, 5.0, 50.0, 1.0, 5.0])) == ["1.0", "5.0", "20.0", "50.0"]
+    assert axis_values(pd.Series(["meso", "band8", "meso"])) == ["meso", "band8"]

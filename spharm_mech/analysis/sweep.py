@@ -4,8 +4,8 @@ The table (:func:`gather`) has one row per point and γ step (columns of
 :mod:`spharm_mech.stages.sweep`). The figures:
 
 * :func:`plot_heatmaps`: furrow depth over two axes, the furrow / no-furrow class marked
-  in each cell, one panel per value combination of the other varying axes (and per γ
-  step: rows);
+  in each cell, one panel per value combination of the other varying axes (and per
+  planned γ step: rows; the bisection steps are in the table only);
 * :func:`plot_depth_vs_width`: furrow depth against the active area (the width of the
   band: ``active_fraction``), one panel per stiffness reading;
 * :func:`verdicts`: per reading, how many points form a furrow at the last γ step and
@@ -85,19 +85,52 @@ def _furrow(series: pd.Series) -> pd.Series:
     return series.astype(str).str.lower() == "true"
 
 
+def planned_steps(table: pd.DataFrame) -> pd.Series:
+    """Which rows are a step of their point's planned γ path (``gamma_steps``, "2-20-100").
+
+    The others are the bisection steps after a failed step: in the table, not in the
+    figures, whose panels would otherwise multiply by every bisected γ. Without a
+    ``gamma_steps`` column every row counts as planned. Returns a boolean Series.
+    """
+    if "gamma_steps" not in table:
+        return pd.Series(True, index=table.index)
+    planned = table["gamma_steps"].astype(str).str.split("-")
+    gamma = table["gamma"].astype(float)
+    return pd.Series(
+        [
+            any(np.isclose(float(v), g) for v in steps)
+            for steps, g in zip(planned, gamma, strict=True)
+        ],
+        index=table.index,
+    )
+
+
+def axis_values(series: pd.Series) -> list[str]:
+    """An axis' distinct values as labels, in numeric order when all are numbers (1, 5,
+    20, 50 rather than the order the points came in), else in order of appearance."""
+    labels = list(dict.fromkeys(series.astype(str)))
+    try:
+        return sorted(labels, key=float)
+    except ValueError:
+        return labels
+
+
 def plot_heatmaps(
     table: pd.DataFrame, axes: Sequence[str], path: PathLike, *, x=None, y=None
 ) -> Path:
     """Furrow depth over two axes (default: the first two varying ones), others faceted.
 
     Each cell shows the depth (µm) at that γ step; "F" marks a furrow, "×" a point whose
-    checks failed (not converged, membrane, volume, self-intersection), blank: not run.
+    checks failed (not converged, membrane, volume, self-intersection), blank: not run
+    (or its path ended at a failed step). One row of panels per planned γ step
+    (:func:`planned_steps`); axis values in numeric order (:func:`axis_values`).
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    table = table[planned_steps(table)]
     var = varying(table, axes)
     x = x or (var[0] if var else axes[0])
     y = y or (var[1] if len(var) > 1 else None)
@@ -106,9 +139,10 @@ def plot_heatmaps(
     gammas = sorted(table["gamma"].dropna().unique())
     nrow, ncol = max(len(gammas), 1), len(groups)
     fig, axs = plt.subplots(nrow, ncol, figsize=(3.6 * ncol + 1, 3.0 * nrow + 0.6), squeeze=False)
+    fig.subplots_adjust(hspace=0.6, wspace=0.3)  # two-line titles clear the ticks above
     vmax = max(float(np.nanmax(table["furrow_depth"].to_numpy(dtype=float), initial=0)), 10.0)
-    xs = list(dict.fromkeys(table[x].astype(str)))
-    ys = list(dict.fromkeys(table[y].astype(str))) if y else [""]
+    xs = axis_values(table[x])
+    ys = axis_values(table[y]) if y else [""]
     image = None
     for j, (key, group) in enumerate(groups):
         key = key if isinstance(key, tuple) else (key,)
@@ -151,8 +185,9 @@ def plot_heatmaps(
 def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike) -> Path:
     """Furrow depth against the active area fraction, one panel per reading.
 
-    One line per γ step and combination of the other varying axes (activity axes
-    excluded); filled markers are furrows; the dashed line is the 10 µm threshold.
+    One line per planned γ step (:func:`planned_steps`) and combination of the other
+    varying axes (activity axes excluded); filled markers are furrows; the dashed line is
+    the 10 µm threshold.
     """
     import matplotlib
 
@@ -160,6 +195,8 @@ def plot_depth_vs_width(table: pd.DataFrame, axes: Sequence[str], path: PathLike
     import matplotlib.pyplot as plt
 
     from spharm_mech.analysis.indicators import FURROW_DEPTH
+
+    table = table[planned_steps(table)]
 
     readings = list(dict.fromkeys(table["reading"].astype(str)))
     fig, axs = plt.subplots(1, len(readings), figsize=(5 * len(readings), 4), squeeze=False)
