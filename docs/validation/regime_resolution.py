@@ -208,7 +208,9 @@ def _print_contrast(table: pd.DataFrame) -> None:
             rows = group[(group["activity"] == activity) & (group["gamma"] == gamma)]
             return rows.iloc[0] if len(rows) else None
 
-        def show(row) -> str:
+        def show(row, activity: str, group=group) -> str:
+            if not (group["activity"] == activity).any():
+                return "not run"  # a partial map: the point's table is not there yet
             if row is None:
                 return "—"
             bad = "" if row["status"] == "ok" else " ✗"
@@ -228,10 +230,19 @@ def _print_contrast(table: pd.DataFrame) -> None:
             and not bool(m100["furrow"])
             and m100["status"] == "ok"
         )
+        # in a partial map one map settles "no": the band without a clean furrow at
+        # γ = 20, or the mesoderm without a clean γ = 100 step free of a furrow
+        band_fails = b20 is None or not bool(b20["furrow"]) or b20["status"] != "ok"
+        meso_fails = m100 is None or bool(m100["furrow"]) or m100["status"] != "ok"
+        ran = {a: bool((group["activity"] == a).any()) for a in ("band8", "meso")}
+        if all(ran.values()) or (ran["band8"] and band_fails) or (ran["meso"] and meso_fails):
+            verdict = "yes" if contrast else "no"
+        else:
+            verdict = "not yet"
         rc = key[3] if key[3] == "data" else f"{float(key[3]):g}"
         print(
-            f"| {key[0]} | {key[1]:g} | {key[2]:g} | {rc} | {show(b20)} | {show(b100)} | "
-            f"{show(m20)} | {show(m100)} | {'yes' if contrast else 'no'} |"
+            f"| {key[0]} | {key[1]:g} | {key[2]:g} | {rc} | {show(b20, 'band8')} | "
+            f"{show(b100, 'band8')} | {show(m20, 'meso')} | {show(m100, 'meso')} | {verdict} |"
         )
 
 
