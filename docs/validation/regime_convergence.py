@@ -34,7 +34,6 @@ import yaml
 
 from spharm_mech.analysis.indicators import FURROW_CONCAVE_FRACTION, FURROW_DEPTH
 from spharm_mech.fit.config import ReconstructConfig
-from spharm_mech.io.shp3 import write_shp3
 from spharm_mech.stages.from_shape import from_shape
 from spharm_mech.stages.sweep import run_point
 from spharm_mech.sweep_config import sweep_points
@@ -133,12 +132,9 @@ def shape_at(lmax: int, work: Path) -> Path:
     path = work / f"L{lmax}" / "shape.shp3"
     if not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
-        config = ReconstructConfig(
-            lmax=min(lmax, 36), ventral_field="sna__6", anterior_field="Dfd__6"
-        )
-        shape = from_shape(SHAPE, path, config=config)
-        if lmax > shape.lmax:
-            write_shp3(shape.truncate(lmax), path)
+        # from_shape truncates, or zero-pads after the alignment (as the workflow does)
+        config = ReconstructConfig(lmax=lmax, ventral_field="sna__6", anterior_field="Dfd__6")
+        from_shape(SHAPE, path, config=config)
     return path
 
 

@@ -222,18 +222,12 @@ def _print_contrast(table: pd.DataFrame) -> None:
             step("meso", 20.0),
             step("meso", 100.0),
         )
-        contrast = (
-            b20 is not None
-            and m100 is not None
-            and bool(b20["furrow"])
-            and b20["status"] == "ok"
-            and not bool(m100["furrow"])
-            and m100["status"] == "ok"
-        )
-        # in a partial map one map settles "no": the band without a clean furrow at
-        # γ = 20, or the mesoderm without a clean γ = 100 step free of a furrow
+        # the contrast fails on the band without a clean furrow at γ = 20, or on the
+        # mesoderm without a clean γ = 100 step free of a furrow; in a partial map either
+        # map alone can settle "no"
         band_fails = b20 is None or not bool(b20["furrow"]) or b20["status"] != "ok"
         meso_fails = m100 is None or bool(m100["furrow"]) or m100["status"] != "ok"
+        contrast = not (band_fails or meso_fails)
         ran = {a: bool((group["activity"] == a).any()) for a in ("band8", "meso")}
         if all(ran.values()) or (ran["band8"] and band_fails) or (ran["meso"] and meso_fails):
             verdict = "yes" if contrast else "no"
