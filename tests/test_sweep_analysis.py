@@ -109,3 +109,23 @@ def test_figures_draw_the_planned_steps_in_numeric_order():
     assert planned_steps(table.drop(columns="gamma_steps")).all()
     assert axis_values(pd.Series([20.0, 5.0, 50.0, 1.0, 5.0])) == ["1.0", "5.0", "20.0", "50.0"]
     assert axis_values(pd.Series(["meso", "band8", "meso"])) == ["meso", "band8"]
+
+
+def test_a_table_that_is_not_a_point_table_is_refused_by_name_before_anything_is_written(
+    tmp_path,
+):
+    import pytest
+
+    from spharm_mech.stages.sweep import gather_sweep
+
+    good = tmp_path / "good.csv"
+    pd.DataFrame([_row("p1", "corrected", 0.5, "dorsal_band", 3.0, False)]).to_csv(
+        good, index=False
+    )
+    bad = tmp_path / "bad.csv"
+    bad.write_text("a,b\n1,2\n")
+    out = tmp_path / "out"
+    leaves = [out / name for name in ("table.csv", "heatmap.png", "depth.png", "verdict.txt")]
+    with pytest.raises(ValueError, match=r"bad\.csv: not a sweep point table \(no column point"):
+        gather_sweep([good, bad], *leaves, axes=AXES)
+    assert not out.exists()

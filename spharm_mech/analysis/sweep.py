@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from spharm_mech.errors import InputError
 from spharm_mech.io.figures import save_figure
 
 PathLike = str | os.PathLike
@@ -37,11 +38,28 @@ ACTIVITY_COLUMNS = (
 )
 
 
+#: Columns the sweep's read-outs (figures, verdicts) need in every point table.
+POINT_TABLE_COLUMNS = ("point", "reading", "step", "gamma", "furrow_depth", "furrow", "status")
+
+
 def gather(tables: Sequence[PathLike]) -> pd.DataFrame:
-    """Concatenate the points' tables in the given order (point order, then γ steps)."""
+    """Concatenate the points' tables in the given order (point order, then γ steps).
+
+    Raises
+    ------
+    ValueError
+        No table.
+    InputError
+        A table without the columns of :data:`POINT_TABLE_COLUMNS` (the
+        message names the file), before anything is written.
+    """
     frames = [pd.read_csv(t) for t in tables]
     if not frames:
         raise ValueError("a sweep needs at least one point table")
+    for path, frame in zip(tables, frames, strict=True):
+        missing = [c for c in POINT_TABLE_COLUMNS if c not in frame]
+        if missing:
+            raise InputError(f"{path}: not a sweep point table (no column {', '.join(missing)})")
     return pd.concat(frames, ignore_index=True)
 
 
